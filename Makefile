@@ -1,0 +1,43 @@
+# Set-up, demo and tests on a fresh clone: `make demo`, `make test` (both run `make setup` first).
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+PKGS := biped_msgs_py biped_sim_bridge bioloid_gait agh_biped_control
+STAMP := $(VENV)/.setup-stamp
+AMENT := $(CURDIR)/.ament
+
+# ROS traffic stays on loopback unless the caller chose otherwise; the caller's ROS_DOMAIN_ID is kept.
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export AMENT_PREFIX_PATH := $(AMENT):$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH),)
+export PYTHONDONTWRITEBYTECODE := 1
+
+.PHONY: setup demo test lint bench clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt $(foreach p,$(PKGS),$(p)/setup.py $(p)/package.xml)
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PKGS),-e ./$(p))
+	@# ament index prefix: share/<pkg> points at the source package (config/, urdf/ stay live)
+	@rm -rf $(AMENT) && mkdir -p $(AMENT)/share/ament_index/resource_index/packages
+	@for p in $(PKGS); do touch $(AMENT)/share/ament_index/resource_index/packages/$$p; \
+	  ln -s $(CURDIR)/$$p $(AMENT)/share/$$p; done
+	@touch $(STAMP)
+	@echo "set-up done; AMENT_PREFIX_PATH=$(AMENT_PREFIX_PATH)"
+
+demo: setup
+	$(VENV)/bin/run_graph $(CURDIR)/biped_msgs_py/config/demo_graph.yaml --output-dir $(CURDIR)/out/demo
+
+test: setup
+	$(PY) -m pytest -q tests
+
+lint: setup
+	$(VENV)/bin/ruff check .
+
+bench: setup
+	$(PY) benchmarks/sim_speed.py --quick
+
+clean:
+	rm -rf $(VENV) $(AMENT) out build install log

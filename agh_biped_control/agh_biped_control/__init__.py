@@ -1,0 +1,1 @@
+"""AGH planar biped control stack."""

@@ -1,0 +1,1 @@
+"""Bioloid humanoid gait stack."""

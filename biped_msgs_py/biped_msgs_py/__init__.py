@@ -1,0 +1,1 @@
+"""Shared conventions of the biped stack."""

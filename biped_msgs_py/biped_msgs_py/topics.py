@@ -1,0 +1,48 @@
+"""Topic names and QoS profiles shared by every node of the stack.
+
+Publishers use reliable QoS so that subscribers with the ROS defaults match; latched topics (the
+robot description, the fall flag) are transient local with depth 1, so late joiners get the last value.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = [
+    "CLOCK",
+    "DIAGNOSTICS",
+    "FALLEN",
+    "FOOT_CONTACT_LEFT",
+    "FOOT_CONTACT_RIGHT",
+    "IMU",
+    "JOINT_COMMANDS",
+    "JOINT_STATES",
+    "LATCHED_QOS",
+    "ODOM",
+    "ROBOT_DESCRIPTION",
+    "STATE_QOS",
+    "CLOCK_QOS",
+]
+
+JOINT_STATES = "/joint_states"        # sensor_msgs/JointState
+JOINT_COMMANDS = "/joint_commands"    # trajectory_msgs/JointTrajectory, one point
+ODOM = "/odom"                        # nav_msgs/Odometry, odom -> base_link
+IMU = "/imu"                          # sensor_msgs/Imu, frame base_link
+CLOCK = "/clock"                      # rosgraph_msgs/Clock
+DIAGNOSTICS = "/diagnostics"          # diagnostic_msgs/DiagnosticArray
+ROBOT_DESCRIPTION = "/robot_description"  # std_msgs/String (URDF), latched
+FALLEN = "/fallen"                    # std_msgs/Bool, latched
+FOOT_CONTACT_LEFT = "/foot_contact/left"    # geometry_msgs/WrenchStamped, frame odom
+FOOT_CONTACT_RIGHT = "/foot_contact/right"  # geometry_msgs/WrenchStamped, frame odom
+
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+"""Joint states, commands, odometry, IMU, contacts, diagnostics."""
+
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+"""``/clock``: only the newest value matters; reliable publishers match best-effort subscribers."""
+
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""``/robot_description`` and ``/fallen``."""

@@ -1,0 +1,1 @@
+"""PyBullet stand-in for the robots: pure world, actuator models and the sim_bridge node."""
