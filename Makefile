@@ -28,7 +28,10 @@ $(STAMP): requirements.txt $(foreach p,$(PKGS),$(p)/setup.py $(p)/package.xml)
 	@echo "set-up done; AMENT_PREFIX_PATH=$(AMENT_PREFIX_PATH)"
 
 demo: setup
-	$(VENV)/bin/run_graph $(CURDIR)/biped_msgs_py/config/demo_graph.yaml --output-dir $(CURDIR)/out/demo
+	@rm -rf out/demo
+	$(VENV)/bin/run_graph biped_msgs_py/config/demo_graph.yaml --output-dir out/demo
+	$(VENV)/bin/bag_info out/demo/bag | tail -n +1 | head -n -1
+	$(PY) -m biped_sim_bridge.stand_report out/demo/bag
 
 test: setup
 	$(PY) -m pytest -q tests

@@ -28,7 +28,7 @@ from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import ROBOTS
 from biped_msgs_py.spin import spin_node
 from biped_msgs_py.stamps import to_time
-from biped_sim_bridge.world import DEFAULT_PHYSICS_RATE, BipedWorld, WorldState
+from biped_sim_bridge.world import DEFAULT_PHYSICS_RATE, DEFAULT_PUBLISH_RATE, BipedWorld, WorldState
 
 TICK_S = 0.002      # wall-clock period of the stepping timer
 MAX_BATCH_S = 0.02  # most wall time spent stepping in one tick, so commands are never starved
@@ -45,7 +45,9 @@ class SimBridge(Node):
             Param("physics_rate", float(DEFAULT_PHYSICS_RATE[robot]),
                   "Physics steps per second in Hz (bioloid 240, agh 1000 are stable)", 100.0, 5000.0,
                   read_only=True),
-            Param("publish_rate", 100.0, "Rate of joint states, odometry, IMU, contacts in Hz (sim time)",
+            Param("publish_rate", float(DEFAULT_PUBLISH_RATE[robot]),
+                  "Rate of joint states, odometry, IMU, contacts in Hz (sim time), rounded to a divisor "
+                  "of physics_rate",
                   1.0, 1000.0, read_only=True),
             Param("real_time_factor", 1.0,
                   "Sim seconds per wall second: 1.0 wall clock, larger faster, 0 as fast as possible",

@@ -18,11 +18,14 @@ from biped_msgs_py.resources import share_path
 from biped_msgs_py.robots import RobotSpec, get_robot
 from biped_sim_bridge.actuators import AX12Servos, BeltDrive, X8ProMotors
 
-__all__ = ["DEFAULT_PHYSICS_RATE", "BipedWorld", "WorldState"]
+__all__ = ["DEFAULT_PHYSICS_RATE", "DEFAULT_PUBLISH_RATE", "BipedWorld", "WorldState"]
 
 DEFAULT_PHYSICS_RATE = {"bioloid": 240, "agh": 1000}
 """Physics rates (Hz) at which each model is stable: the Bioloid stands and walks stably at 240 Hz with the
 default solver; the AGH belt knee and the 1 kHz joint controllers of the thesis need 1 kHz."""
+
+DEFAULT_PUBLISH_RATE = {"bioloid": 120, "agh": 100}
+"""Default state publish rates (Hz), divisors of the physics rates."""
 
 HANG_HEIGHT = {"bioloid": 0.15, "agh": 0.25}
 """How far above the ground ``fixed_base`` hangs the feet, in m."""

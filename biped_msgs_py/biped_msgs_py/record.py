@@ -1,0 +1,166 @@
+"""Executable ``record``: ``record -o PATH [TOPIC ...]``, like ``ros2 bag record -o PATH``.
+
+Writes ``PATH/PATH_0.mcap`` and ``PATH/metadata.yaml`` in rosbag2's layout: MCAP profile ``ros2``,
+``ros2msg`` schemas holding complete message definitions, ``cdr`` payloads exactly as they arrived
+on the wire, and ``offered_qos_profiles`` channel metadata. Without topics it records every topic
+and subscribes to new ones as they appear. SIGINT or SIGTERM closes the file cleanly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import yaml
+from mcap.writer import CompressionType, Writer
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from biped_msgs_py.msgdefs import message_class, message_definition
+from biped_msgs_py.spin import spin_node
+
+__all__ = ["BagWriter", "Recorder", "main", "qos_yaml"]
+
+DISCOVERY_PERIOD_S = 0.5
+EXCLUDED = ("/rosout", "/parameter_events")
+
+
+def qos_yaml(profiles: list[QoSProfile]) -> str:
+    """Serialise offered QoS profiles the way rosbag2 stores them in channel metadata."""
+    def dur(d) -> dict:
+        return {"sec": d.nanoseconds // 1_000_000_000, "nsec": d.nanoseconds % 1_000_000_000}
+
+    return yaml.safe_dump([{
+        "history": int(q.history), "depth": int(q.depth), "reliability": int(q.reliability),
+        "durability": int(q.durability), "deadline": dur(q.deadline), "lifespan": dur(q.lifespan),
+        "liveliness": int(q.liveliness), "liveliness_lease_duration": dur(q.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": False} for q in profiles], sort_keys=False)
+
+
+class BagWriter:
+    """A rosbag2-layout MCAP bag being written: ``folder/<folder name>_0.mcap`` + ``metadata.yaml``."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        if self.folder.exists() and any(self.folder.iterdir()):
+            raise FileExistsError(f"output folder {self.folder} exists and is not empty")
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.file_name = f"{self.folder.name}_0.mcap"
+        self._stream = open(self.folder / self.file_name, "wb")  # noqa: SIM115 - closed in close()
+        self._writer = Writer(self._stream, compression=CompressionType.ZSTD)
+        self._writer.start(profile="ros2", library="biped_msgs_py record")
+        self.channels: dict[str, int] = {}
+        self.meta: dict[str, dict] = {}
+        self.counts: dict[str, int] = {}
+        self.first_ns: int | None = None
+        self.last_ns = 0
+        self.closed = False
+
+    def add_topic(self, topic: str, type_name: str, offered_qos: str) -> None:
+        """Register a topic of message type ``pkg/msg/Type``."""
+        schema = self._writer.register_schema(
+            name=type_name, encoding="ros2msg", data=message_definition(type_name).encode())
+        self.channels[topic] = self._writer.register_channel(
+            topic=topic, message_encoding="cdr", schema_id=schema,
+            metadata={"offered_qos_profiles": offered_qos, "topic_type_hash": ""})
+        self.meta[topic] = {"name": topic, "type": type_name, "serialization_format": "cdr",
+                            "offered_qos_profiles": offered_qos, "type_description_hash": ""}
+        self.counts[topic] = 0
+
+    def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
+        """Append one serialised message received at ``log_time_ns``."""
+        if self.closed:
+            return
+        self._writer.add_message(self.channels[topic], log_time=log_time_ns, data=data,
+                                 publish_time=log_time_ns, sequence=self.counts[topic])
+        self.counts[topic] += 1
+        self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns, log_time_ns)
+        self.last_ns = max(self.last_ns, log_time_ns)
+
+    def close(self) -> None:
+        """Finish the MCAP file (flushing the open chunk) and write ``metadata.yaml``; idempotent."""
+        if self.closed:
+            return
+        self.closed = True
+        self._writer.finish()
+        self._stream.close()
+        start = self.first_ns or 0
+        total = sum(self.counts.values())
+        info = {"rosbag2_bagfile_information": {
+            "version": 9, "storage_identifier": "mcap",
+            "duration": {"nanoseconds": self.last_ns - start},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": total,
+            "topics_with_message_count": [
+                {"topic_metadata": self.meta[t], "message_count": n} for t, n in self.counts.items()],
+            "compression_format": "", "compression_mode": "",
+            "relative_file_paths": [self.file_name],
+            "files": [{"path": self.file_name, "starting_time": {"nanoseconds_since_epoch": start},
+                       "duration": {"nanoseconds": self.last_ns - start}, "message_count": total}],
+            "custom_data": {}, "ros_distro": "jazzy"}}
+        (self.folder / "metadata.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
+
+
+class Recorder(Node):
+    """Subscribes (raw) to the requested topics, or to all, and writes them to a :class:`BagWriter`."""
+
+    def __init__(self, output: Path, topics: list[str] | None = None, **kwargs) -> None:
+        super().__init__("record", **kwargs)
+        self.bag = BagWriter(output)
+        self.wanted = set(topics) if topics else None
+        self.subs = {}
+        self.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        self.discover()
+        self.get_logger().info(
+            f"recording {'all topics' if self.wanted is None else ', '.join(sorted(self.wanted))} "
+            f"to {self.bag.folder / self.bag.file_name}")
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has a publisher and no subscription yet."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or topic in EXCLUDED or (self.wanted and topic not in self.wanted):
+                continue
+            pubs = self.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue
+            try:
+                cls = message_class(types[0])
+                self.bag.add_topic(topic, types[0], qos_yaml([p.qos_profile for p in pubs]))
+            except (ValueError, FileNotFoundError) as exc:
+                self.get_logger().error(f"cannot record {topic}: {exc}")
+                self.subs[topic] = None
+                continue
+            reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in pubs)
+            latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
+            qos = QoSProfile(
+                depth=1000,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            self.subs[topic] = self.create_subscription(
+                cls, topic, lambda data, t=topic: self.bag.write(t, data, self.get_clock().now().nanoseconds),
+                qos, raw=True)
+            self.get_logger().info(f"subscribed to {topic} [{types[0]}]")
+
+    def destroy_node(self) -> None:
+        """Close the bag, then the node."""
+        self.bag.close()
+        n = sum(self.bag.counts.values())
+        print(f"[record] wrote {n} messages on {len(self.bag.counts)} topics to {self.bag.folder}",
+              flush=True)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    """Parse ``-o PATH [TOPIC ...]`` and record until SIGINT/SIGTERM."""
+    argv = sys.argv if args is None else args
+    parser = argparse.ArgumentParser(prog="record", description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", required=True, type=Path, help="bag folder to create")
+    parser.add_argument("topics", nargs="*", help="topics to record (default: all)")
+    ns = parser.parse_args(remove_ros_args(argv)[1:])
+    spin_node(lambda: Recorder(ns.output, ns.topics), argv)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,12 @@
+# `make demo` until the gait issue lands: the Bioloid stands in place on the ROS graph for 10 s
+# (wall time) while everything is recorded.
+duration_s: 10
+grace_s: 5
+nodes:
+  - package: biped_sim_bridge
+    executable: sim_bridge
+    parameters: [package://biped_sim_bridge/config/bioloid.yaml]
+    required: true
+  - package: biped_msgs_py
+    executable: record
+    arguments: [-o, "{output_dir}/bag"]

@@ -1,0 +1,10 @@
+# sim_bridge parameters for the bioloid model (standard ROS 2 parameter file).
+sim_bridge:
+  ros__parameters:
+    robot: bioloid
+    physics_rate: 240.0        # Hz; the rate at which this model is stable
+    publish_rate: 120.0         # Hz (sim time); rounded to a divisor of physics_rate
+    real_time_factor: 1.0      # 1.0 wall clock, larger faster, 0 as fast as possible
+    seed: 0
+    ground_friction: 1.0
+    fixed_base: false
