@@ -1,0 +1,123 @@
+import numpy as np
+import pytest
+
+from biped_msgs_py.convert import JointVector
+from biped_sim_bridge.world import BipedWorld
+
+
+@pytest.fixture(params=["bioloid", "agh"])
+def world(request):
+    w = BipedWorld(robot=request.param, seed=1)
+    yield w
+    w.close()
+
+
+def _run(robot, seed, commands, steps=300):
+    with BipedWorld(robot=robot, seed=seed) as w:
+        for i in range(steps):
+            if i in commands:
+                w.apply_command(commands[i])
+            w.step()
+        return w.state()
+
+
+def _bend(robot):
+    if robot == "bioloid":
+        return JointVector(("l_knee", "l_hip_pitch", "l_ankle_pitch"), position=np.array([1.0, -0.5, -0.5]))
+    return JointVector(("r_hip", "r_knee"), effort=np.array([-2.0, 3.0]))
+
+
+@pytest.mark.parametrize("robot", ["bioloid", "agh"])
+def test_same_seed_same_trajectory_other_seed_differs(robot):
+    cmds = {10: _bend(robot)}
+    a, b, c = _run(robot, 5, cmds), _run(robot, 5, cmds), _run(robot, 6, cmds)
+    np.testing.assert_array_equal(a.position, b.position)
+    np.testing.assert_array_equal(a.base_position, b.base_position)
+    assert not np.array_equal(a.position, c.position)
+
+
+def test_robot_stands_held_in_its_start_pose(world):
+    world.step(int(2 * world.physics_rate))
+    s = world.state()
+    assert s.held and not s.fallen
+    np.testing.assert_allclose(s.position, world.spec.start_vector(), atol=0.03)
+    assert s.base_position[2] == pytest.approx(s.standing_height, abs=0.01)
+
+
+def test_standing_robot_feels_its_weight(world):
+    world.apply_command(JointVector(world.spec.joint_names, position=world.spec.start_vector()))
+    world.step(int(2 * world.physics_rate))
+    s = world.state()
+    total = sum(f[2] for f in s.contact_force.values())
+    mass = sum(world.pb.getDynamicsInfo(world.body, i)[0] for i in range(-1, world.pb.getNumJoints(world.body)))
+    assert total == pytest.approx(mass * 9.81, rel=0.05)
+    assert s.imu_linear_acceleration[2] == pytest.approx(9.81, abs=0.3)
+    assert not s.fallen
+
+
+def test_reset_restores_start_pose_and_time_keeps_increasing(world):
+    world.apply_command(_bend(world.spec.name))
+    world.step(200)
+    t = world.time
+    world.reset()
+    assert world.time == t and world.held
+    world.step()
+    assert world.time > t
+    np.testing.assert_allclose(world.state().position, world.spec.start_vector(), atol=0.03)
+
+
+def test_agh_base_is_held_until_the_first_command():
+    with BipedWorld(robot="agh", seed=0) as w:
+        w.step(500)
+        assert w.state().base_position[0] == pytest.approx(0.0, abs=1e-4)
+        w.apply_command(JointVector(w.spec.joint_names, effort=np.zeros(4)))  # limp: it must fall
+        w.step(3000)
+        s = w.state()
+        assert not s.held and s.fallen
+
+
+def test_bioloid_falls_when_knees_buckle():
+    with BipedWorld(robot="bioloid", seed=0) as w:
+        w.apply_command(JointVector(("l_hip_pitch", "r_hip_pitch"), position=np.array([-1.7, 0.8])))
+        w.step(int(3 * w.physics_rate))
+        assert w.state().fallen
+
+
+@pytest.mark.parametrize("robot", ["bioloid", "agh"])
+def test_fixed_base_hangs_the_feet_in_the_air(robot):
+    with BipedWorld(robot=robot, fixed_base=True) as w:
+        w.apply_command(JointVector(w.spec.joint_names, position=w.spec.start_vector()))
+        w.step(int(w.physics_rate))
+        s = w.state()
+        assert all(np.allclose(f, 0.0) for f in s.contact_force.values())
+        assert s.base_position[2] > s.standing_height - 0.01 and not s.fallen
+
+
+def test_commands_are_clamped_and_reported():
+    with BipedWorld(robot="bioloid") as w:
+        reports = w.apply_command(JointVector(("l_knee",), position=np.array([9.0]), velocity=np.array([50.0])))
+        assert {r.field for r in reports} == {"position", "velocity"}
+        w.step(int(2 * w.physics_rate))
+        assert w.state().position[w.spec.index["l_knee"]] <= w.spec.upper[w.spec.index["l_knee"]] + 0.02
+
+
+def test_bad_commands_never_reach_the_actuators():
+    with BipedWorld(robot="bioloid") as w:
+        goal = w.servos.goal.copy()
+        with pytest.raises(ValueError):
+            w.apply_command(JointVector(("l_knee", "l_elbow"), position=np.array([0.1, 0.1])))
+        with pytest.raises(ValueError, match="positions"):
+            w.apply_command(JointVector(("l_knee",), effort=np.array([0.1])))
+        np.testing.assert_array_equal(w.servos.goal, goal)
+        assert w.held
+
+
+def test_agh_knee_reports_the_motor_side_of_the_belt():
+    with BipedWorld(robot="agh", fixed_base=True) as w:
+        w.apply_command(JointVector(("l_knee",), effort=np.array([8.0])))
+        w.step(300)
+        k = w.spec.index["l_knee"]
+        link_angle = w.pb.getJointState(w.body, int(w.joint_ids[k]))[0]
+        motor_angle = w.state().position[k]
+        assert motor_angle != link_angle  # the belt stretches under load
+        assert abs(motor_angle - link_angle) < 0.1

@@ -1,0 +1,102 @@
+"""Shared fixtures: environment, a private ROS domain and context per test, a spinning harness."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+if "biped_msgs_py" not in os.environ.get("AMENT_PREFIX_PATH", "") and (REPO / ".ament").exists():
+    os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(
+        p for p in (str(REPO / ".ament"), str(REPO / ".venv"), os.environ.get("AMENT_PREFIX_PATH")) if p)
+
+import rclpy  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+
+# Each test gets its own domain id in 0..101; the start depends on the pid so that two test sessions
+# on one machine rarely collide.
+_DOMAINS = itertools.cycle(list(range(1 + os.getpid() % 90, 102)) + list(range(1, 1 + os.getpid() % 90)))
+
+
+@pytest.fixture
+def domain_id() -> int:
+    """A ROS domain id for this test alone."""
+    return next(_DOMAINS)
+
+
+class RosHarness:
+    """A context on the test's domain with an executor spinning in a background thread."""
+
+    def __init__(self, domain: int) -> None:
+        self.domain_id = domain
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes: list[Node] = []
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self.executor.spin()
+        except Exception:  # noqa: BLE001 - the context is shut down under it at the end
+            pass
+
+    def add(self, node: Node) -> Node:
+        """Spin ``node`` (created with ``context=harness.context``)."""
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def node(self, name: str = "test_probe") -> Node:
+        """A plain node for publishing, subscribing and calling services."""
+        return self.add(Node(name, context=self.context))
+
+    @staticmethod
+    def wait_for(predicate: Callable[[], bool], timeout: float = 15.0, what: str = "condition") -> None:
+        """Wait until ``predicate()`` is true; fail the test after ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            time.sleep(0.01)
+        pytest.fail(f"timed out after {timeout} s waiting for {what}")
+
+    def call(self, client, request, timeout: float = 15.0):
+        """Call a service and return its response."""
+        assert client.wait_for_service(timeout_sec=timeout), f"service {client.srv_name} not available"
+        future = client.call_async(request)
+        self.wait_for(future.done, timeout, f"response of {client.srv_name}")
+        return future.result()
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=5.0)
+        for n in self.nodes:
+            n.destroy_node()
+        self.context.try_shutdown()
+        self._thread.join(timeout=5.0)
+
+
+@pytest.fixture
+def ros(domain_id: int):
+    """A :class:`RosHarness` on a private domain; everything is shut down after the test."""
+    harness = RosHarness(domain_id)
+    try:
+        yield harness
+    finally:
+        harness.close()
+
+
+@pytest.fixture
+def ros_env(domain_id: int) -> dict[str, str]:
+    """Environment for child processes: the test's domain, loopback only."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
