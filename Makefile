@@ -19,7 +19,9 @@ setup: $(STAMP)
 $(STAMP): requirements.txt $(foreach p,$(PKGS),$(p)/setup.py $(p)/package.xml)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.txt
-	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PKGS),-e ./$(p))
+	@# compat mode puts each package folder on sys.path, so the repository root (a namespace
+	@# candidate under `python -m`) never shadows the real packages
+	$(PY) -m pip install --quiet --no-deps --config-settings editable_mode=compat $(foreach p,$(PKGS),-e ./$(p))
 	@# ament index prefix: share/<pkg> points at the source package (config/, urdf/ stay live)
 	@rm -rf $(AMENT) && mkdir -p $(AMENT)/share/ament_index/resource_index/packages
 	@for p in $(PKGS); do touch $(AMENT)/share/ament_index/resource_index/packages/$$p; \
@@ -34,7 +36,7 @@ demo: setup
 	$(PY) -m biped_sim_bridge.stand_report out/demo/bag
 
 test: setup
-	$(PY) -m pytest -q tests
+	$(VENV)/bin/pytest -q tests
 
 lint: setup
 	$(VENV)/bin/ruff check .

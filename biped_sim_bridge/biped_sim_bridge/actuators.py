@@ -44,8 +44,10 @@ class AX12Servos:
         self.offset = np.zeros(n)
 
     def reset(self, goal: np.ndarray, rng: np.random.Generator | None = None) -> None:
-        """Hold ``goal`` (rad) at full speed; with ``rng``, draw calibration offsets (about 0.2 deg)
-        and per-servo torque variation (about 5 %)."""
+        """Hold ``goal`` (rad) at full speed.
+
+        With ``rng``, draw calibration offsets (about 0.2 deg) and per-servo torque variation (about 5 %).
+        """
         self.goal = np.array(goal, dtype=float)
         self.speed = np.full(self.n, self.no_load_speed)
         if rng is not None:

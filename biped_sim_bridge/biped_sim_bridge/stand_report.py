@@ -10,7 +10,6 @@ import json
 import sys
 
 import numpy as np
-
 from biped_msgs_py.bag import load_bag
 
 

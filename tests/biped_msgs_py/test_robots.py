@@ -2,7 +2,6 @@ import math
 
 import numpy as np
 import pytest
-
 from biped_msgs_py.robots import AGH, BIOLOID, FallCriteria, JointLimits, RobotSpec, get_robot
 
 

@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-
 from biped_sim_bridge.actuators import AX12Servos, BeltDrive, X8ProMotors
 
 
