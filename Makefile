@@ -36,6 +36,7 @@ demo: setup
 	$(PY) -m biped_sim_bridge.stand_report out/demo/bag
 
 test: setup
+	$(VENV)/bin/ruff check .
 	$(VENV)/bin/pytest -q tests
 
 lint: setup
