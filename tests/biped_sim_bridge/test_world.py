@@ -120,3 +120,13 @@ def test_agh_knee_reports_the_motor_side_of_the_belt():
         motor_angle = w.state().position[k]
         assert motor_angle != link_angle  # the belt stretches under load
         assert abs(motor_angle - link_angle) < 0.1
+
+
+def test_agh_centre_of_mass_stands_near_0p6_m():
+    with BipedWorld(robot="agh") as w:
+        pb, total, moment = w.pb, 0.0, np.zeros(3)
+        for i in range(-1, pb.getNumJoints(w.body)):
+            m = pb.getDynamicsInfo(w.body, i)[0]
+            pos = pb.getBasePositionAndOrientation(w.body)[0] if i < 0 else pb.getLinkState(w.body, i)[0]
+            total, moment = total + m, moment + m * np.array(pos)
+        assert moment[2] / total == pytest.approx(0.6, abs=0.03)
