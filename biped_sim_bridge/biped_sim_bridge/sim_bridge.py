@@ -10,11 +10,6 @@ from __future__ import annotations
 
 import time
 
-from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_trajectory, to_joint_state
-from biped_msgs_py.params import Param, declare_parameters
-from biped_msgs_py.robots import ROBOTS
-from biped_msgs_py.spin import spin_node
-from biped_msgs_py.stamps import to_time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -28,6 +23,11 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from biped_msgs_py import topics
+from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_trajectory, to_joint_state
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.robots import ROBOTS
+from biped_msgs_py.spin import spin_node
+from biped_msgs_py.stamps import to_time
 from biped_sim_bridge.world import DEFAULT_PHYSICS_RATE, DEFAULT_PUBLISH_RATE, BipedWorld, WorldState
 
 TICK_S = 0.002      # wall-clock period of the stepping timer

@@ -10,6 +10,7 @@ import json
 import sys
 
 import numpy as np
+
 from biped_msgs_py.bag import load_bag
 
 

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
+from pybullet_utils.bullet_client import BulletClient
+
 from biped_msgs_py.convert import ClampReport, JointVector, clamp_to_limits
 from biped_msgs_py.resources import share_path
 from biped_msgs_py.robots import RobotSpec, get_robot
-from pybullet_utils.bullet_client import BulletClient
-
 from biped_sim_bridge.actuators import AX12Servos, BeltDrive, X8ProMotors
 
 __all__ = ["DEFAULT_PHYSICS_RATE", "DEFAULT_PUBLISH_RATE", "BipedWorld", "WorldState"]

@@ -2,6 +2,9 @@ import math
 
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
 from biped_msgs_py.convert import (
     JointMessageError,
     JointVector,
@@ -13,8 +16,6 @@ from biped_msgs_py.convert import (
 )
 from biped_msgs_py.robots import AGH, BIOLOID
 from biped_msgs_py.stamps import from_time, to_time
-from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 
 def _traj(names, positions=(), velocities=(), effort=(), points=1):

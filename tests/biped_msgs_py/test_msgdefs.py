@@ -1,6 +1,7 @@
 import pytest
-from biped_msgs_py.msgdefs import SEPARATOR, message_class, message_definition, type_name
 from sensor_msgs.msg import JointState
+
+from biped_msgs_py.msgdefs import SEPARATOR, message_class, message_definition, type_name
 
 
 def test_type_name_and_class():

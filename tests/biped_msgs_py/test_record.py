@@ -6,9 +6,6 @@ import time
 import numpy as np
 import pytest
 import yaml
-from biped_msgs_py.bag import bag_file, load_bag
-from biped_msgs_py.record import Recorder
-from biped_msgs_py.stamps import to_time
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry
@@ -16,6 +13,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from biped_msgs_py import topics
+from biped_msgs_py.bag import bag_file, load_bag
+from biped_msgs_py.record import Recorder
+from biped_msgs_py.stamps import to_time
 
 
 def _joint_state(i: int) -> JointState:

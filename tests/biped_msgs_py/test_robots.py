@@ -2,6 +2,7 @@ import math
 
 import numpy as np
 import pytest
+
 from biped_msgs_py.robots import AGH, BIOLOID, FallCriteria, JointLimits, RobotSpec, get_robot
 
 

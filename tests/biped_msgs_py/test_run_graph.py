@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+
 from biped_msgs_py.bag import load_bag
 from biped_msgs_py.run_graph import NodeSpec, build_command, load_graph
 

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from biped_sim_bridge.actuators import AX12Servos, BeltDrive, X8ProMotors
 
 

@@ -5,10 +5,6 @@ import sys
 
 import numpy as np
 import pytest
-from biped_msgs_py.convert import JointVector, to_joint_trajectory
-from biped_msgs_py.robots import AGH, BIOLOID
-from biped_msgs_py.stamps import from_time
-from biped_sim_bridge.sim_bridge import SimBridge
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
@@ -20,6 +16,10 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from biped_msgs_py import topics
+from biped_msgs_py.convert import JointVector, to_joint_trajectory
+from biped_msgs_py.robots import AGH, BIOLOID
+from biped_msgs_py.stamps import from_time
+from biped_sim_bridge.sim_bridge import SimBridge
 
 
 class Probe:

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from biped_msgs_py.convert import JointVector
 from biped_sim_bridge.world import BipedWorld
 
