@@ -95,7 +95,6 @@ def main() -> None:
     for robot in ("bioloid", "agh"):
         result[robot] = {**pure(robot, sim_s), **through_ros(robot, wall_s, domain)}
         print(robot, result[robot], flush=True)
-    result["goal"] = {"bioloid_pure_rtf": 20, "bioloid_ros_rtf": 5}
     finish("sim_speed", result, ns.quick)
 
 
