@@ -31,9 +31,9 @@ $(STAMP): requirements.txt $(foreach p,$(PKGS),$(p)/setup.py $(p)/package.xml)
 
 demo: setup
 	@rm -rf out/demo
-	$(VENV)/bin/run_graph biped_msgs_py/config/demo_graph.yaml --output-dir out/demo
-	$(VENV)/bin/bag_info out/demo/bag | tail -n +1 | head -n -1
-	$(PY) -m biped_sim_bridge.stand_report out/demo/bag
+	$(VENV)/bin/run_graph bioloid_gait/config/walk_demo.yaml --output-dir out/demo
+	$(VENV)/bin/bag_info out/demo/bag | head -n -1
+	$(PY) -m bioloid_gait.walk_report out/demo/bag out/demo/walk.png
 
 test: setup
 	$(VENV)/bin/ruff check .

@@ -28,6 +28,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "gait_generator = bioloid_gait.nodes.gait_generator:main",
+            "leg_ik = bioloid_gait.nodes.leg_ik:main",
+            "course_referee = bioloid_gait.nodes.course_referee:main",
         ],
     },
 )

@@ -21,10 +21,10 @@ ALLOWED = {
     "biped_msgs_py.resources": set(),
     "biped_msgs_py.msgdefs": set(),
     "biped_msgs_py.run_graph": set(),
+    "biped_msgs_py.diagnostics": set(),
     "biped_sim_bridge.actuators": set(),
     "biped_sim_bridge.urdf_gen": set(),
     "biped_sim_bridge.world": {"pybullet"},
-    "biped_sim_bridge.stand_report": {"rclpy", "mcap"},
     # ROS-facing modules
     "biped_msgs_py.topics": {"rclpy"},
     "biped_msgs_py.params": {"rclpy"},
@@ -33,6 +33,15 @@ ALLOWED = {
     "biped_msgs_py.bag": {"rclpy", "mcap"},
     "biped_sim_bridge.sim_bridge": {"rclpy", "pybullet"},
     "bioloid_gait": set(),
+    "bioloid_gait.leg": set(),
+    "bioloid_gait.ik": set(),
+    "bioloid_gait.gait": set(),
+    "bioloid_gait.course": set(),
+    "bioloid_gait.trials": {"pybullet"},
+    "bioloid_gait.walk_report": {"rclpy", "mcap"},
+    "bioloid_gait.nodes.gait_generator": {"rclpy"},
+    "bioloid_gait.nodes.leg_ik": {"rclpy"},
+    "bioloid_gait.nodes.course_referee": {"rclpy"},
     "agh_biped_control": set(),
 }
 
@@ -53,10 +62,11 @@ def test_module_imports_only_what_its_job_needs(module):
 def test_every_module_is_listed():
     import pkgutil
 
+    import bioloid_gait
     import biped_msgs_py
     import biped_sim_bridge
 
-    for pkg in (biped_msgs_py, biped_sim_bridge):
-        for info in pkgutil.iter_modules(pkg.__path__):
-            name = f"{pkg.__name__}.{info.name}"
-            assert name in ALLOWED, f"add {name} to ALLOWED"
+    for pkg in (biped_msgs_py, biped_sim_bridge, bioloid_gait):
+        for info in pkgutil.walk_packages(pkg.__path__, prefix=pkg.__name__ + "."):
+            if not info.ispkg:
+                assert info.name in ALLOWED, f"add {info.name} to ALLOWED"

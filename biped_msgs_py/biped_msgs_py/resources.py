@@ -18,7 +18,7 @@ def share_path(package: str, *parts: str) -> Path:
     """Return ``share/<package>/<parts...>`` from the ament index; raise ``FileNotFoundError``."""
     try:
         base = Path(get_package_share_directory(package))
-    except (PackageNotFoundError, ValueError, LookupError) as exc:
+    except (PackageNotFoundError, ValueError, LookupError, OSError) as exc:
         raise FileNotFoundError(
             f"package {package!r} is not in the ament index (is AMENT_PREFIX_PATH set? "
             f"`make setup` prints the value)") from exc

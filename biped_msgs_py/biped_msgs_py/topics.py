@@ -10,6 +10,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 __all__ = [
     "CLOCK",
+    "CMD_VEL",
+    "FOOT_TARGETS",
+    "GAIT_STATE",
+    "TRIAL_RESULT",
     "DIAGNOSTICS",
     "FALLEN",
     "FOOT_CONTACT_LEFT",
@@ -34,6 +38,10 @@ ROBOT_DESCRIPTION = "/robot_description"  # std_msgs/String (URDF), latched
 FALLEN = "/fallen"                    # std_msgs/Bool, latched
 FOOT_CONTACT_LEFT = "/foot_contact/left"    # geometry_msgs/WrenchStamped, frame odom
 FOOT_CONTACT_RIGHT = "/foot_contact/right"  # geometry_msgs/WrenchStamped, frame odom
+CMD_VEL = "/cmd_vel"                  # geometry_msgs/Twist
+FOOT_TARGETS = "/foot_targets"        # geometry_msgs/PoseArray: [left, right] in their hip frames
+GAIT_STATE = "/gait/state"            # std_msgs/Float64MultiArray: phase, amplitude, ...
+TRIAL_RESULT = "/trial_result"        # diagnostic_msgs/DiagnosticStatus
 
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
@@ -22,7 +22,7 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from biped_msgs_py import topics
+from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_trajectory, to_joint_state
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import ROBOTS
@@ -183,17 +183,13 @@ class SimBridge(Node):
         if now > wall0:
             self.measured_rtf = (self.world.time - sim0) / (now - wall0)
         self._rtf_window = (now, self.world.time)
-        st = DiagnosticStatus(name="sim_bridge: " + self.spec.name, hardware_id="pybullet")
         problem = self.counts["refused"] or self.counts["clamped"]
-        st.level = DiagnosticStatus.WARN if problem else DiagnosticStatus.OK
-        st.message = self.last_problem or "ok"
         values = {"sim_time_s": f"{self.world.time:.4f}", "real_time_factor": f"{self.measured_rtf:.2f}",
-                  "held": str(self.world.held), "fallen": str(self.world.fallen),
-                  **{f"commands_{k}" if k != "resets" else k: str(v) for k, v in self.counts.items()}}
-        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        arr = DiagnosticArray(status=[st])
-        arr.header.stamp = to_time(self.world.time)
-        self.pub_diag.publish(arr)
+                  "held": self.world.held, "fallen": self.world.fallen,
+                  **{f"commands_{k}" if k != "resets" else k: v for k, v in self.counts.items()}}
+        st = diagnostics.status("sim_bridge: " + self.spec.name, diagnostics.WARN if problem else diagnostics.OK,
+                                self.last_problem or "ok", values, hardware_id="pybullet")
+        self.pub_diag.publish(diagnostics.diagnostic_array(to_time(self.world.time), st))
 
     def destroy_node(self) -> None:
         """Close the PyBullet world, then the node."""

@@ -1,4 +1,4 @@
-# `make demo` until the gait issue lands: the Bioloid stands in place on the ROS graph for 10 s
+# Example graph: the simulated Bioloid stands in place for 10 s
 # (wall time) while everything is recorded.
 duration_s: 10
 grace_s: 5

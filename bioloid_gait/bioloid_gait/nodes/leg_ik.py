@@ -1,0 +1,93 @@
+"""Node ``leg_ik``: foot targets to ``/joint_commands`` through the 64 KB lookup table.
+
+Takes ``/foot_targets`` (PoseArray, see ``gait_generator``), publishes ``/joint_commands`` for the 12 leg
+joints (positions, and moving speeds chosen so that every servo finishes the move at the same time)
+and ``/diagnostics`` (1 Hz: targets outside the table, table size). A leg whose target is outside the
+table holds its last reachable pose; the miss is counted and logged at most once per second.
+"""
+
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from rclpy.node import Node
+from trajectory_msgs.msg import JointTrajectory
+
+from bioloid_gait.gait import FootTarget
+from bioloid_gait.ik import LegIK, synchronized_speeds
+from bioloid_gait.leg import yaw_pitch_from_quaternion
+from biped_msgs_py import diagnostics, topics
+from biped_msgs_py.convert import JointVector, to_joint_trajectory
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.robots import AX12_SPEED, BIOLOID
+from biped_msgs_py.spin import spin_node
+
+
+class LegIKNode(Node):
+    """Wires :class:`~bioloid_gait.ik.LegIK` to ROS."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("leg_ik", **kwargs)
+        p = declare_parameters(self, [
+            Param("max_speed", AX12_SPEED, "Largest servo moving speed commanded, rad/s", 0.1, AX12_SPEED),
+            Param("min_speed", 0.012, "Smallest moving speed commanded (0 means no limit to an AX-12A), rad/s",
+                  0.001, 1.0),
+            Param("command_period", 0.02, "Move duration assumed before the second target arrives, s", 0.001, 1.0),
+        ])
+        self.max_speed, self.min_speed, self.period = p["max_speed"], p["min_speed"], p["command_period"]
+        self.ik = LegIK()
+        self.last = BIOLOID.start_vector()
+        self.last_stamp: float | None = None
+        self.misses = 0
+        self.refused = 0
+        self.pub = self.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+        self.create_subscription(PoseArray, topics.FOOT_TARGETS, self._on_targets, topics.STATE_QOS)
+        self.create_timer(1.0, self._diagnostics)
+        self.get_logger().info(f"IK table {self.ik.table.nx} x {self.ik.table.nh}, {self.ik.table.nbytes} bytes")
+
+    def _on_targets(self, msg: PoseArray) -> None:
+        values = [v for pose in msg.poses for v in (pose.position.x, pose.position.y, pose.position.z,
+                                                     pose.orientation.x, pose.orientation.y,
+                                                     pose.orientation.z, pose.orientation.w)]
+        if len(msg.poses) != 2 or not all(map(math.isfinite, values)):
+            self.refused += 1
+            self.get_logger().error("refused foot targets: need 2 finite poses [left, right]",
+                                    throttle_duration_sec=1.0)
+            return
+        feet = []
+        for pose in msg.poses:
+            o = pose.orientation
+            yaw, pitch = yaw_pitch_from_quaternion(o.x, o.y, o.z, o.w)
+            feet.append(FootTarget((pose.position.x, pose.position.y, pose.position.z), yaw, pitch))
+        q, missed = self.ik.solve_legs(feet, self.last)
+        if missed:
+            self.misses += len(missed)
+            self.get_logger().warning(f"{' and '.join(('left', 'right')[i] for i in missed)} foot target outside "
+                                      f"the IK table: holding the last reachable pose ({self.misses} so far)",
+                                      throttle_duration_sec=1.0)
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        dt = self.period if self.last_stamp is None else min(max(stamp - self.last_stamp, 1e-3), 0.1)
+        self.last_stamp = stamp
+        speeds = synchronized_speeds(self.last, q, dt, self.max_speed, self.min_speed)
+        self.last = q
+        self.pub.publish(to_joint_trajectory(JointVector(BIOLOID.joint_names, position=q, velocity=speeds),
+                                             msg.header.stamp))
+
+    def _diagnostics(self) -> None:
+        level = diagnostics.WARN if self.misses or self.refused else diagnostics.OK
+        st = diagnostics.status("leg_ik", level, f"{self.misses} targets outside the table" if self.misses else "ok",
+                                {"outside_table": self.misses, "refused": self.refused,
+                                 "table_bytes": self.ik.table.nbytes})
+        self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), st))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    spin_node(LegIKNode, args)
+
+
+if __name__ == "__main__":
+    main()
