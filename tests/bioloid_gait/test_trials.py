@@ -1,0 +1,32 @@
+import yaml
+
+from bioloid_gait.gait import GaitParams
+from bioloid_gait.trials import TrialLog, TrialRunner
+from biped_msgs_py.resources import share_path
+
+
+def hand_tuned() -> GaitParams:
+    doc = yaml.safe_load(share_path("bioloid_gait", "config", "hand_tuned.yaml").read_text())
+    return GaitParams(**doc["gait_generator"]["ros__parameters"])
+
+
+def test_hand_tuned_gait_walks_the_course_without_falling():
+    runner = TrialRunner(seed=0, time_limit=40.0)
+    try:
+        log = TrialLog()
+        r = runner.run(hand_tuned(), log)
+    finally:
+        runner.close()
+    assert r.completed and not r.fell and not r.left_lane, r
+    assert 8.0 < r.travel_time_s < 20.0
+    assert runner.ik_misses == 0
+    assert log.base[-1][0] >= 1.0 - 0.05
+
+
+def test_a_bad_gait_fails_the_trial():
+    runner = TrialRunner(seed=0, time_limit=20.0)
+    try:
+        r = runner.run(GaitParams(stride_length=0.015, swing=0.015, stride_height=0.02, period=0.3))
+    finally:
+        runner.close()
+    assert not r.completed
