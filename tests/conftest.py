@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import itertools
 import os
+import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -100,3 +103,28 @@ def ros(domain_id: int):
 def ros_env(domain_id: int) -> dict[str, str]:
     """Environment for child processes: the test's domain, loopback only."""
     return dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+
+
+@pytest.fixture
+def start_node(ros_env):
+    """Start a node module as its own process (as deployed): ``start_node(module, name=value, ...)``.
+
+    Every process is stopped with SIGINT after the test and must exit cleanly (status 0).
+    """
+    procs = []
+
+    def start(module: str, **params) -> subprocess.Popen:
+        args = [sys.executable, "-m", module, "--ros-args"]
+        for k, v in params.items():
+            args += ["-p", f"{k}:={v}"]
+        procs.append(subprocess.Popen(args, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      text=True))
+        return procs[-1]
+
+    yield start
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=20)
+        assert p.returncode == 0, out
+

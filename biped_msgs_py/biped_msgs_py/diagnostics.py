@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-__all__ = ["ERROR", "OK", "WARN", "diagnostic_array", "status", "values_of"]
+__all__ = ["ERROR", "OK", "WARN", "diagnostic_array", "latest_value", "status", "values_of"]
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -29,3 +29,14 @@ def diagnostic_array(stamp: Time, *statuses: DiagnosticStatus) -> DiagnosticArra
 def values_of(st: DiagnosticStatus) -> dict[str, str]:
     """The key/value pairs of a status as a dict."""
     return {kv.key: kv.value for kv in st.values}
+
+
+def latest_value(arrays: list[DiagnosticArray], key: str, name: str | None = None) -> str | None:
+    """The newest value of ``key`` in received ``DiagnosticArray`` messages (of status ``name`` if given)."""
+    for arr in reversed(arrays):
+        for st in arr.status:
+            if name is None or st.name == name:
+                for kv in st.values:
+                    if kv.key == key:
+                        return kv.value
+    return None

@@ -1,6 +1,5 @@
 import json
 import math
-import signal
 import subprocess
 import sys
 
@@ -18,31 +17,14 @@ from bioloid_gait.gait import GaitParams
 from bioloid_gait.trials import TrialRunner
 from biped_msgs_py import topics
 from biped_msgs_py.bag import load_bag
+from biped_msgs_py.diagnostics import latest_value
 from biped_msgs_py.resources import share_path
 from biped_msgs_py.robots import BIOLOID
 from biped_msgs_py.stamps import from_time
 
 
-@pytest.fixture
-def node_proc(ros_env):
-    procs = []
-
-    def start(module, *params):
-        args = [sys.executable, "-m", module, "--ros-args"]
-        for p in params:
-            args += ["-p", p]
-        procs.append(subprocess.Popen(args, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
-
-    yield start
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-        out, _ = p.communicate(timeout=20)
-        assert p.returncode == 0, out
-
-
-def test_gait_generator_rates_parameters_reset_and_cmd_vel(ros, node_proc):
-    node_proc("bioloid_gait.nodes.gait_generator", "cmd_vel_timeout:=0.5")
+def test_gait_generator_rates_parameters_reset_and_cmd_vel(ros, start_node):
+    start_node("bioloid_gait.nodes.gait_generator", cmd_vel_timeout=0.5)
     probe = ros.node()
     feet, state = [], []
     probe.create_subscription(PoseArray, topics.FOOT_TARGETS, feet.append, 100)
@@ -89,8 +71,8 @@ def _targets(left, right):
     return msg
 
 
-def test_leg_ik_commands_holds_unreachable_legs_and_reports_them(ros, node_proc):
-    node_proc("bioloid_gait.nodes.leg_ik")
+def test_leg_ik_commands_holds_unreachable_legs_and_reports_them(ros, start_node):
+    start_node("bioloid_gait.nodes.leg_ik")
     probe = ros.node()
     cmds, diag = [], []
     probe.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, cmds.append, 100)
@@ -111,15 +93,8 @@ def test_leg_ik_commands_holds_unreachable_legs_and_reports_them(ros, node_proc)
     assert list(second.positions[:6]) == list(first.positions[:6])  # left leg held
     assert second.positions[9] != first.positions[9]  # right knee moved
 
-    def value(key):
-        for arr in reversed(diag):
-            for st in arr.status:
-                for kv in st.values:
-                    if kv.key == key:
-                        return kv.value
-        return None
-
-    ros.wait_for(lambda: value("outside_table") == "1" and value("refused") == "1", what="diagnostics")
+    ros.wait_for(lambda: latest_value(diag, "outside_table") == "1" and latest_value(diag, "refused") == "1",
+                 what="diagnostics")
 
 
 @pytest.mark.slow

@@ -1,7 +1,4 @@
 import math
-import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -17,6 +14,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from biped_msgs_py import topics
 from biped_msgs_py.convert import JointVector, to_joint_trajectory
+from biped_msgs_py.diagnostics import latest_value
 from biped_msgs_py.robots import AGH, BIOLOID
 from biped_msgs_py.stamps import from_time
 from biped_sim_bridge.sim_bridge import SimBridge
@@ -46,33 +44,13 @@ class Probe:
         self.reset = n.create_client(Trigger, "/sim_bridge/reset")
 
     def last_value(self, key: str) -> str | None:
-        for arr in reversed(self.diag):
-            for st in arr.status:
-                for kv in st.values:
-                    if kv.key == key:
-                        return kv.value
-        return None
+        return latest_value(self.diag, key)
 
 
 @pytest.fixture
-def bridge(ros_env):
-    """Start sim_bridge as its own process (as deployed) with ``-p`` parameters."""
-    procs = []
-
-    def start(**params):
-        args = [sys.executable, "-m", "biped_sim_bridge.sim_bridge", "--ros-args"]
-        for k, v in params.items():
-            args += ["-p", f"{k}:={v}"]
-        procs.append(subprocess.Popen(args, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      text=True))
-        return procs[-1]
-
-    yield start
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-        out, _ = p.communicate(timeout=20)
-        assert p.returncode == 0, out
+def bridge(start_node):
+    """Start sim_bridge as its own process with ``-p`` parameters."""
+    return lambda **params: start_node("biped_sim_bridge.sim_bridge", **params)
 
 
 def test_latched_topics_clock_and_state_rates(ros, bridge):
