@@ -28,6 +28,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "gyems_driver = agh_biped_control.nodes.gyems_driver:main",
+            "gyems_emulator = agh_biped_control.gyems.slcan_adapter:main",
         ],
     },
 )

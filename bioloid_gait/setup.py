@@ -31,6 +31,8 @@ setup(
             "gait_generator = bioloid_gait.nodes.gait_generator:main",
             "leg_ik = bioloid_gait.nodes.leg_ik:main",
             "course_referee = bioloid_gait.nodes.course_referee:main",
+            "dynamixel_driver = bioloid_gait.nodes.dynamixel_driver:main",
+            "dxl_emulator = bioloid_gait.dynamixel.pty_bus:main",
         ],
     },
 )

@@ -1,34 +1,58 @@
-"""``main()`` helper shared by every node: init, spin, clean shutdown on SIGINT/SIGTERM."""
+"""``main()`` helper shared by every node: init, spin, clean shutdown on SIGINT/SIGTERM.
+
+rclpy's own signal handlers shut the context down *and* leave a ``KeyboardInterrupt`` pending that can
+fire in the middle of the clean-up (a driver's torque-off). So this helper installs its own handlers:
+a signal only shuts the context down; the executor spins with a short timeout so the handler runs
+promptly; during ``destroy_node`` further signals are ignored, so the clean-up always completes.
+"""
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 __all__ = ["spin_node"]
+
+WAKE_PERIOD_S = 0.1
 
 
 def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
               executor: Executor | None = None) -> None:
-    """Create the node from ``factory`` and spin it until shutdown, then destroy it.
+    """Create the node from ``factory`` and spin it until SIGINT/SIGTERM, then destroy it cleanly.
 
     A signal can invalidate the context while a callback is publishing; the resulting ``RCLError``
     is part of shutting down and is not re-raised. Any other error propagates after clean-up.
     """
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+    def on_signal(_signum, _frame) -> None:
+        rclpy.try_shutdown()
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
         node = factory()
-        rclpy.spin(node, executor)
+        executor = executor or SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=WAKE_PERIOD_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:  # rclpy's RCLError derives from RuntimeError
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        for s in previous:
+            signal.signal(s, signal.SIG_IGN)  # nothing interrupts the clean-up
+        try:
+            if node is not None:
+                node.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+            for s, handler in previous.items():
+                signal.signal(s, handler)

@@ -1,0 +1,1 @@
+"""Gyems / MyActuator X8 Pro over CAN: codec, motor chain, simulated motors and adapter."""

@@ -1,0 +1,206 @@
+"""The AGH biped's X8 Pro motors as joints over a python-can bus (no ROS).
+
+Joint torque (N m) -> output-shaft torque (divided by the joint's belt ratio) -> phase current (divided
+by the torque constant at the output, N m/A) -> 0xA1. Joint angle = direction * output angle / belt
+ratio + offset; V2 frames carry motor-shaft angles and speeds (output x gear ratio), V3 frames
+output-shaft ones. V2 positions come from the single-turn encoder, unwrapped from a 0x92 multi-turn
+reading at start; V3 positions from 0x92 (0.01 deg) every cycle. Replies are matched by CAN id and
+command byte within a timeout; error frames and stray frames are skipped and counted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from agh_biped_control.gyems.protocol import Cmd, Feedback, FrameError, GyemsProtocol, Status1
+
+__all__ = ["GyemsChain", "GyemsTimeoutError", "JointState1", "MotorConfig"]
+
+SEND_TIMEOUT_S = 0.05  # a send blocked this long means the adapter or the bus is gone
+
+
+class GyemsTimeoutError(TimeoutError):
+    """No matching reply within the timeout."""
+
+    def __init__(self, motor: int, cmd: int, timeout: float) -> None:
+        super().__init__(f"motor {motor}: no reply to 0x{cmd:02X} within {timeout * 1000:.1f} ms")
+        self.motor = motor
+
+
+@dataclass(frozen=True)
+class MotorConfig:
+    """One joint's motor.
+
+    CAN id, gear ratio, torque constant at the output (N m/A), belt ratio (output turns per joint
+    turn), direction (+1/-1) and offset (joint angle in rad at output angle 0).
+    """
+
+    joint: str
+    motor_id: int
+    gear_ratio: float = 6.2
+    torque_constant: float = 2.6
+    belt_ratio: float = 1.0
+    direction: int = 1
+    offset: float = 0.0
+
+
+@dataclass
+class JointState1:
+    """Latest state of one joint: rad, rad/s, N m, C, and the last 0x9A reading."""
+
+    position: float = math.nan
+    velocity: float = 0.0
+    effort: float = 0.0
+    temperature: float = math.nan
+    status: Status1 | None = None
+    timeouts: int = 0
+    _enc: int | None = field(default=None, repr=False)
+    _motor_deg: float = field(default=0.0, repr=False)
+
+
+class GyemsChain:
+    """Joint-level access to X8 Pro motors.
+
+    Parameters
+    ----------
+    bus
+        A python-can bus (socketcan, slcan, virtual, ...).
+    protocol
+        ``"v2"`` or ``"v3"``.
+    motors
+        One :class:`MotorConfig` per joint.
+    timeout
+        Reply timeout in s.
+    """
+
+    def __init__(self, bus, protocol: str, motors: list[MotorConfig], *, timeout: float = 0.005) -> None:
+        import can
+
+        self.can = can
+        self.bus = bus
+        self.proto = GyemsProtocol(protocol)
+        self.motors = {m.joint: m for m in motors}
+        self.timeout = timeout
+        self.state = {m.joint: JointState1() for m in motors}
+        self.stats = {"timeouts": 0, "stray_frames": 0, "error_frames": 0, "send_errors": 0, "bad_frames": 0}
+
+    def transact(self, motor_id: int, data: bytes) -> bytes:
+        """Send one request and return the matching reply's data; raises :class:`GyemsTimeoutError`.
+
+        A send that the bus refuses (``can.CanError``: nothing acknowledges, adapter gone) propagates
+        after being counted.
+        """
+        msg = self.can.Message(arbitration_id=self.proto.request_id(motor_id), data=data, is_extended_id=False)
+        try:
+            self.bus.send(msg, timeout=SEND_TIMEOUT_S)
+        except self.can.CanError:
+            self.stats["send_errors"] += 1
+            raise
+        deadline = time.monotonic() + self.timeout
+        cmd = data[0]
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self.stats["timeouts"] += 1
+                raise GyemsTimeoutError(motor_id, cmd, self.timeout)
+            reply = self.bus.recv(timeout=left)
+            if reply is None:
+                continue
+            if reply.is_error_frame:
+                self.stats["error_frames"] += 1
+                continue
+            if self.proto.motor_of_reply(reply.arbitration_id) != motor_id or not reply.data or reply.data[0] != cmd:
+                self.stats["stray_frames"] += 1
+                continue
+            if len(reply.data) != 8:
+                self.stats["bad_frames"] += 1
+                continue
+            return bytes(reply.data)
+
+    # --- set-up ---------------------------------------------------------------------------------
+    def probe(self) -> list[str]:
+        """Read 0x9A from every motor; return the joints whose motor did not answer."""
+        missing = []
+        for joint, m in self.motors.items():
+            try:
+                self.state[joint].status = self.proto.status1(self.transact(m.motor_id, self.proto.simple(Cmd.STATUS1)))
+            except (TimeoutError, FrameError, self.can.CanError):
+                missing.append(joint)
+        return missing
+
+    def start(self, joints: list[str], watchdog_ms: int = 0) -> None:
+        """Read the absolute angle of each motor; on V3 also arm the motor's own watchdog."""
+        for joint in joints:
+            m = self.motors[joint]
+            self._absolute(joint)
+            if self.proto.version == "v3" and watchdog_ms:
+                self.transact(m.motor_id, self.proto.watchdog(watchdog_ms))
+
+    def _absolute(self, joint: str) -> None:
+        m, s = self.motors[joint], self.state[joint]
+        deg = self.proto.multi_turn(self.transact(m.motor_id, self.proto.simple(Cmd.MULTI_TURN)))
+        if self.proto.version == "v2":
+            s._motor_deg, s._enc = deg, None
+            out = deg / m.gear_ratio
+        else:
+            out = deg
+        s.position = m.direction * math.radians(out) / m.belt_ratio + m.offset
+
+    # --- commands -------------------------------------------------------------------------------
+    def command_effort(self, joint: str, torque: float, max_current: float) -> None:
+        """Torque command (N m at the joint), current clipped to ``max_current`` A; updates the state."""
+        m = self.motors[joint]
+        current = m.direction * torque / m.belt_ratio / m.torque_constant
+        current = max(-max_current, min(max_current, current))
+        self._feedback(joint, self.transact(m.motor_id, self.proto.torque(current)))
+
+    def command_position(self, joint: str, angle: float, max_speed: float) -> None:
+        """Position command (rad at the joint, at most ``max_speed`` rad/s), served by the motor's loop."""
+        m = self.motors[joint]
+        out_deg = math.degrees(m.direction * (angle - m.offset) * m.belt_ratio)
+        speed_dps = math.degrees(max_speed * m.belt_ratio)
+        if self.proto.version == "v2":
+            out_deg, speed_dps = out_deg * m.gear_ratio, speed_dps * m.gear_ratio
+        self._feedback(joint, self.transact(m.motor_id, self.proto.position(out_deg, speed_dps)))
+
+    def read(self, joint: str) -> None:
+        """Refresh a joint without commanding it (0x9C; V3 also 0x92)."""
+        m = self.motors[joint]
+        self._feedback(joint, self.transact(m.motor_id, self.proto.simple(Cmd.STATUS2)))
+
+    def read_status(self, joint: str) -> Status1:
+        """0x9A: temperature, voltage, error flags."""
+        m = self.motors[joint]
+        st = self.proto.status1(self.transact(m.motor_id, self.proto.simple(Cmd.STATUS1)))
+        self.state[joint].status = st
+        return st
+
+    def off(self, joints: list[str] | None = None) -> list[str]:
+        """Motor off (0x80) for ``joints`` (default: all); returns the joints that did not confirm."""
+        failed = []
+        for joint in joints or list(self.motors):
+            try:
+                self.transact(self.motors[joint].motor_id, self.proto.simple(Cmd.OFF))
+            except (TimeoutError, self.can.CanError, OSError):
+                failed.append(joint)
+        return failed
+
+    def _feedback(self, joint: str, data: bytes) -> Feedback:
+        m, s = self.motors[joint], self.state[joint]
+        fb = self.proto.feedback(data)
+        s.temperature = fb.temperature
+        if self.proto.version == "v2":
+            enc = int(fb.angle)
+            if s._enc is not None:
+                s._motor_deg += (((enc - s._enc + 32768) % 65536) - 32768) * 360.0 / 65536.0
+            s._enc = enc
+            out_deg, out_dps = s._motor_deg / m.gear_ratio, fb.speed_dps / m.gear_ratio
+            s.position = m.direction * math.radians(out_deg) / m.belt_ratio + m.offset
+        else:
+            out_dps = fb.speed_dps
+            self._absolute(joint)
+        s.velocity = m.direction * math.radians(out_dps) / m.belt_ratio
+        s.effort = m.direction * fb.current * m.torque_constant * m.belt_ratio
+        return fb

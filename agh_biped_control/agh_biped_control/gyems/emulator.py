@@ -1,0 +1,272 @@
+"""Simulated Gyems X8 Pro motors (both firmware generations) that answer CAN frames, with faults.
+
+:class:`X8ProSim` is one motor (output-shaft dynamics, current/speed/position loops, temperature, V3
+watchdog); :class:`MotorSet` answers request frames for several. Serve them on python-can's virtual
+bus in one process (:class:`VirtualBusServer`) or behind a simulated USB-serial slcan adapter on a
+pty for another process (:mod:`.slcan_adapter`).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import struct
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+from agh_biped_control.gyems.protocol import Cmd, GyemsProtocol
+
+__all__ = ["FAULT_KINDS", "Fault", "MotorSet", "VirtualBusServer", "X8ProSim"]
+
+FAULT_KINDS = ("no_reply", "truncated", "corrupted", "wrong_id", "garbage", "error_bits", "slow", "error_frame",
+               "unplugged")
+V2_FLAGS = {"low_voltage": 0x01, "over_temperature": 0x08}
+V3_FLAGS = {"stall": 0x0002, "low_voltage": 0x0004, "over_voltage": 0x0008, "over_current": 0x0010,
+            "power_overrun": 0x0040, "speeding": 0x0100, "over_temperature": 0x1000}
+
+
+@dataclass
+class X8ProSim:
+    """One simulated motor.
+
+    Output shaft with inertia ``inertia`` (kg m^2) and viscous ``damping`` (N m s/rad), torque
+    constant ``kt`` (N m/A at the output), ``gear`` ratio, 24 V supply.
+    """
+
+    motor_id: int
+    version: str = "v3"
+    gear: float = 6.2
+    kt: float = 2.6
+    inertia: float = 0.02
+    damping: float = 0.1
+    max_current: float = 32.0
+    theta: float = 0.0
+    omega: float = 0.0
+    current: float = 0.0
+    temperature: float = 30.0
+    voltage: float = 24.0
+    mode: str = "off"
+    target: float = 0.0
+    max_speed: float = 0.0
+    flags: int = 0
+    watchdog_ms: int = 0
+    last_command: float = 0.0
+
+    def step(self, dt: float, now: float) -> None:
+        """Advance ``dt`` s; the V3 watchdog turns the motor off after its timeout of silence."""
+        if self.watchdog_ms and self.mode != "off" and now - self.last_command > self.watchdog_ms / 1000.0:
+            self.mode = "off"
+        if self.mode == "torque":
+            iq = self.target
+        elif self.mode == "speed":
+            iq = 0.5 * (self.target - self.omega)
+        elif self.mode == "position":
+            err = self.target - self.theta
+            v_ref = max(-self.max_speed, min(self.max_speed, 20.0 * err)) if self.max_speed > 0 else 20.0 * err
+            iq = (v_ref - self.omega) * 0.8
+        else:
+            iq = 0.0
+        self.current = max(-self.max_current, min(self.max_current, iq))
+        torque = self.kt * self.current - self.damping * self.omega
+        self.omega += dt * torque / self.inertia
+        self.theta += dt * self.omega
+        self.temperature += dt * (0.02 * self.current ** 2 - (self.temperature - 30.0) / 200.0)
+
+    def handle(self, data: bytes, now: float) -> bytes | None:
+        """Answer one request frame (``None``: no answer)."""
+        if len(data) < 1:
+            return None
+        cmd = data[0]
+        v2 = self.version == "v2"
+        if cmd in (Cmd.TORQUE, Cmd.SPEED, Cmd.POSITION):
+            self.last_command = now
+            if cmd == Cmd.TORQUE:
+                raw = struct.unpack_from("<h", data, 4)[0]
+                self.mode, self.target = "torque", raw * 32.0 / 2000.0 if v2 else raw * 0.01
+            elif cmd == Cmd.SPEED:
+                dps = struct.unpack_from("<i", data, 4)[0] * 0.01
+                self.mode, self.target = "speed", math.radians(dps / self.gear if v2 else dps)
+            else:
+                max_dps, raw = struct.unpack_from("<Hi", data, 2)
+                deg = raw * 0.01 / self.gear if v2 else raw * 0.01
+                self.mode, self.target = "position", math.radians(deg)
+                self.max_speed = math.radians(max_dps / self.gear if v2 else max_dps)
+            return self._state(cmd)
+        if cmd == Cmd.STATUS2:
+            return self._state(cmd)
+        if cmd == Cmd.MULTI_TURN:
+            deg = math.degrees(self.theta) * (self.gear if v2 else 1.0)
+            raw = round(deg * 100)
+            if v2:
+                return bytes([cmd]) + raw.to_bytes(7, "little", signed=True)
+            return bytes([cmd, 0, 0, 0]) + struct.pack("<i", raw)
+        if cmd == Cmd.STATUS1 or (cmd == Cmd.CLEAR_ERRORS and v2):
+            if cmd == Cmd.CLEAR_ERRORS:
+                self.flags = 0
+            volts = round(self.voltage * 10)
+            temp = max(-128, min(127, round(self.temperature)))
+            if v2:
+                return bytes([Cmd.STATUS1]) + struct.pack("<bBHBB", temp, 0, volts, 0, self.flags & 0xFF)
+            return bytes([Cmd.STATUS1]) + struct.pack("<bBBHH", temp, 0, 0, volts, self.flags & 0xFFFF)
+        if cmd in (Cmd.OFF, Cmd.STOP) or (cmd == Cmd.RUN and v2):
+            self.mode = "off" if cmd != Cmd.RUN else self.mode
+            return bytes([cmd]) + bytes(7)
+        if cmd == Cmd.WATCHDOG and not v2:
+            self.watchdog_ms = struct.unpack_from("<I", data, 4)[0]
+            return bytes(data[:8])
+        return None
+
+    def _state(self, cmd: int) -> bytes:
+        temp = max(-128, min(127, round(self.temperature)))
+        if self.version == "v2":
+            iq = max(-2048, min(2048, round(self.current * 2048.0 / 33.0)))
+            motor = self.theta * self.gear
+            enc = round((motor % (2 * math.pi)) / (2 * math.pi) * 65536) % 65536
+            dps = max(-32768, min(32767, round(math.degrees(self.omega * self.gear))))
+            return bytes([cmd]) + struct.pack("<bhhH", temp, iq, dps, enc)
+        iq = max(-32768, min(32767, round(self.current * 100)))
+        dps = max(-32768, min(32767, round(math.degrees(self.omega))))
+        deg = max(-32768, min(32767, round(math.degrees(self.theta))))
+        return bytes([cmd]) + struct.pack("<bhhh", temp, iq, dps, deg)
+
+
+@dataclass
+class Fault:
+    """A fault to inject: ``kind`` from :data:`FAULT_KINDS`, on one motor (``None``: any), ``count`` times."""
+
+    kind: str
+    motor_id: int | None = None
+    count: int = 1
+    flags: int = 0x0008
+    delay: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.kind not in FAULT_KINDS:
+            raise ValueError(f"unknown fault {self.kind!r}; known: {FAULT_KINDS}")
+
+
+@dataclass
+class MotorSet:
+    """Several motors on one bus; :meth:`handle` maps a request frame to reply frames."""
+
+    motors: dict[int, X8ProSim] = field(default_factory=dict)
+    version: str = "v3"
+    seed: int = 0
+    fault_rate: float = 0.0
+    random_kinds: tuple[str, ...] = tuple(k for k in FAULT_KINDS if k != "unplugged")
+
+    def __post_init__(self) -> None:
+        self.protocol = GyemsProtocol(self.version)
+        self.faults: deque[Fault] = deque()
+        self.rng = random.Random(self.seed)
+        self.unplugged = False
+        self.injected: dict[str, int] = dict.fromkeys(FAULT_KINDS, 0)
+        self._last = time.monotonic()
+
+    @classmethod
+    def with_ids(cls, ids, version: str = "v3", **kw) -> MotorSet:
+        """One motor per id."""
+        gear = 9.0 if version == "v2" else 6.2
+        return cls(motors={i: X8ProSim(i, version=version, gear=gear) for i in ids}, version=version, **kw)
+
+    def inject(self, fault: Fault) -> None:
+        """Queue a fault for the next matching reply."""
+        self.faults.append(fault)
+
+    def step(self, now: float) -> None:
+        """Advance every motor to wall time ``now`` (s, monotonic)."""
+        dt = min(0.01, max(0.0, now - self._last))
+        self._last = now
+        sub = max(1, math.ceil(dt / 0.0005))
+        for m in self.motors.values():
+            for _ in range(sub):
+                m.step(dt / sub, now)
+
+    def handle(self, arbitration_id: int, data: bytes, now: float) -> list[tuple[int, bytes, float, bool]]:
+        """Replies ``(arbitration id, data, delay s, is_error_frame)`` to one request frame."""
+        motor_id = arbitration_id - 0x140
+        motor = self.motors.get(motor_id)
+        if motor is None:
+            return []
+        self.step(now)
+        reply = motor.handle(bytes(data), now)
+        if reply is None:
+            return []
+        rid = self.protocol.reply_id(motor_id)
+        fault = self._take_fault(motor_id)
+        if fault is None:
+            return [(rid, reply, 0.0, False)]
+        self.injected[fault.kind] += 1
+        kind = fault.kind
+        if kind == "no_reply":
+            return []
+        if kind == "truncated":
+            return [(rid, reply[:self.rng.randint(1, 7)], 0.0, False)]
+        if kind == "corrupted":  # CAN's CRC drops real corruption; a wrong command byte gets through
+            return [(rid, bytes([reply[0] ^ 0x40]) + reply[1:], 0.0, False)]
+        if kind == "wrong_id":
+            other = motor_id % 32 + 1
+            return [(self.protocol.reply_id(other), reply, 0.0, False)]
+        if kind == "garbage":
+            noise = bytes(self.rng.randint(0, 255) for _ in range(8))
+            return [(self.rng.randint(0x000, 0x7FF), noise, 0.0, False), (rid, reply, 0.0, False)]
+        if kind == "error_bits":
+            motor.flags |= fault.flags
+            return [(rid, reply, 0.0, False)]
+        if kind == "slow":
+            return [(rid, reply, fault.delay, False)]
+        if kind == "error_frame":
+            return [(0x20000000, bytes(8), 0.0, True), (rid, reply, 0.0, False)]
+        self.unplugged = True
+        return []
+
+    def _take_fault(self, motor_id: int) -> Fault | None:
+        if self.fault_rate and self.rng.random() < self.fault_rate:
+            kind = self.rng.choice(self.random_kinds)
+            table = V2_FLAGS if self.version == "v2" else V3_FLAGS
+            return Fault(kind, motor_id, flags=self.rng.choice(list(table.values())))
+        for f in self.faults:
+            if f.motor_id in (None, motor_id):
+                f.count -= 1
+                if f.count <= 0:
+                    self.faults.remove(f)
+                return f
+        return None
+
+
+class VirtualBusServer:
+    """Serve a :class:`MotorSet` on a python-can bus (``interface="virtual"``) from a thread."""
+
+    def __init__(self, motors: MotorSet, channel: str = "gyems", bus=None) -> None:
+        import can
+
+        self.can = can
+        self.motors = motors
+        self.bus = bus or can.Bus(interface="virtual", channel=channel)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="gyems-sim", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            msg = self.bus.recv(timeout=0.001)
+            now = time.monotonic()
+            if msg is None:
+                self.motors.step(now)
+                continue
+            for rid, data, delay, error in self.motors.handle(msg.arbitration_id, msg.data, now):
+                if delay:
+                    time.sleep(delay)
+                self.bus.send(self.can.Message(arbitration_id=rid, data=data, is_extended_id=error,
+                                               is_error_frame=error))
+            if self.motors.unplugged:
+                return
+
+    def close(self) -> None:
+        """Stop serving; safe to call twice."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        self.bus.shutdown()

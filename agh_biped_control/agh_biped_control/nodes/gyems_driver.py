@@ -1,0 +1,269 @@
+"""Node ``gyems_driver``: the AGH biped's four X8 Pro motors on CAN behind ``/joint_commands`` / ``/joint_states``.
+
+Lifecycle node (``autostart`` configures and activates it): configure opens the CAN interface and
+reads every motor's status (a missing motor is reported by id), activate reads the absolute angles
+(and arms the V3 motor watchdog), deactivate and shutdown (and SIGINT/SIGTERM) switch the motors off
+(0x80). Each cycle every motor gets its command (0xA1 torque from ``effort`` in N m at the joint, or
+0xA4 position from ``positions`` with ``velocities`` as max speeds), or a 0x9C read when it has none;
+the replies give ``/joint_states``. One 0x9A status per cycle (round robin) feeds ``/diagnostics``.
+Watchdog: without a fresh command for ``command_timeout`` the motors are switched off.
+"""
+
+from __future__ import annotations
+
+import time
+
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from agh_biped_control.gyems.chain import GyemsChain, MotorConfig
+from agh_biped_control.gyems.protocol import FrameError
+from biped_msgs_py import diagnostics, topics
+from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory, to_joint_state
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.robots import AGH
+from biped_msgs_py.spin import spin_node
+from biped_msgs_py.watchdog import CommandWatchdog
+
+
+class GyemsDriver(LifecycleNode):
+    """Wires :class:`~agh_biped_control.gyems.chain.GyemsChain` to ROS, failing safe."""
+
+    def __init__(self, bus_factory=None, **kwargs) -> None:
+        super().__init__("gyems_driver", **kwargs)
+        p = declare_parameters(self, [
+            Param("interface", "socketcan", "python-can interface: socketcan, slcan, virtual, pcan, ...",
+                  read_only=True),
+            Param("channel", "can0", "CAN channel (can0, /dev/ttyACM0 for slcan, ...)", read_only=True),
+            Param("bitrate", 1_000_000, "CAN bit rate in bit/s", 10_000, 1_000_000, read_only=True),
+            Param("interface_options", "", "Extra python-can keyword arguments, key=value separated by commas, "
+                  "e.g. sleep_after_open=0.1 for slcan", read_only=True),
+            Param("protocol", "v3", "Motor firmware generation", read_only=True, choices=("v2", "v3")),
+            Param("rate", 500.0, "Cycle rate in Hz", 1.0, 2000.0, read_only=True),
+            Param("reply_timeout", 0.005, "Timeout of one reply in s", 0.0005, 1.0, read_only=True),
+            Param("command_timeout", 0.1, "Watchdog: longest silence on /joint_commands in s", 0.005, 60.0),
+            Param("autostart", True, "Configure and activate at start", read_only=True),
+            Param("joint_names", list(AGH.joint_names), "Joint of each motor", read_only=True),
+            Param("motor_ids", [1, 2, 3, 4], "CAN id (1..32) of each motor", read_only=True),
+            Param("gear_ratio", 6.2, "Motor gear ratio (V2 X8 Pro 9:1, V3 X8-Pro-H 6.2:1)", 1.0, 100.0,
+                  read_only=True),
+            Param("torque_constant", 2.6, "Torque constant at the output shaft in N m/A", 0.01, 20.0, read_only=True),
+            Param("belt_ratios", [1.0, 1.0, 1.0, 1.0], "Output turns per joint turn (knee belt)", read_only=True),
+            Param("directions", [1, 1, 1, 1], "+1 or -1 per motor (mounting)", read_only=True),
+            Param("offsets", [0.0, 0.0, 0.0, 0.0], "Joint angle at output angle 0 per motor, rad", read_only=True),
+            Param("max_current", 20.0, "Largest phase current commanded in A", 0.1, 33.0),
+        ])
+        self.p = p
+        n = len(p["joint_names"])
+        if not (len(p["motor_ids"]) == len(p["belt_ratios"]) == len(p["directions"]) == len(p["offsets"]) == n):
+            raise ValueError("joint_names, motor_ids, belt_ratios, directions, offsets need the same length")
+        unknown = [j for j in p["joint_names"] if j not in AGH.index]
+        if unknown:
+            raise ValueError(f"joint_names not in the AGH description: {unknown}")
+        self.configs = [MotorConfig(j, i, p["gear_ratio"], p["torque_constant"], b, d, o) for j, i, b, d, o in zip(
+            p["joint_names"], p["motor_ids"], p["belt_ratios"], p["directions"], p["offsets"], strict=True)]
+        self.bus_factory = bus_factory or self._open_bus
+        self.watchdog = CommandWatchdog(p["command_timeout"])
+        self.chain: GyemsChain | None = None
+        self.present: list[str] = []
+        self.commands: dict[str, tuple[str, float, float]] = {}
+        self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0, "motor_timeouts": 0}
+        self.fault = ""
+        self.active = False
+        self._rr = 0
+        self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+        self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
+        self.create_timer(1.0 / p["rate"], self._cycle)
+        self.create_timer(1.0, self._diagnostics)
+        if p["autostart"]:
+            self.trigger_configure()
+            self.trigger_activate()
+
+    def _open_bus(self):
+        import can
+
+        options = {k.strip(): yaml.safe_load(v) for k, v in
+                   (item.split("=", 1) for item in self.p["interface_options"].split(",") if "=" in item)}
+        return can.Bus(interface=self.p["interface"], channel=self.p["channel"], bitrate=self.p["bitrate"], **options)
+
+    # --- lifecycle -------------------------------------------------------------------------------
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Open the interface and read every motor's status; missing ones are reported and left out."""
+        try:
+            bus = self.bus_factory()
+        except Exception as exc:  # noqa: BLE001 - python-can raises many kinds; all mean "no bus"
+            self.fault = f"cannot open {self.p['interface']}:{self.p['channel']}: {exc}"
+            self.get_logger().error(self.fault)
+            return TransitionCallbackReturn.FAILURE
+        self.chain = GyemsChain(bus, self.p["protocol"], self.configs, timeout=self.p["reply_timeout"])
+        missing = self.chain.probe()
+        self.present = [c.joint for c in self.configs if c.joint not in missing]
+        if missing:
+            ids = [c.motor_id for c in self.configs if c.joint in missing]
+            self.fault = f"motors not answering: ids {ids} ({', '.join(missing)})"
+            self.get_logger().error(self.fault)
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Read absolute angles; arm the V3 motor watchdog at twice the command timeout."""
+        if not self._guard(lambda: self.chain.start(self.present, round(2000 * self.p["command_timeout"]))):
+            return TransitionCallbackReturn.FAILURE
+        self.watchdog.reset()
+        self.active = True
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Motors off."""
+        self.active = False
+        self._off()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Close the bus."""
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Motors off, close the bus."""
+        self.active = False
+        self._off()
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def destroy_node(self) -> None:
+        """Motors off and close the bus (SIGINT/SIGTERM end here), then destroy the node."""
+        self.active = False
+        self._off()
+        self._close()
+        super().destroy_node()
+
+    # --- helpers ---------------------------------------------------------------------------------
+    def _guard(self, action) -> bool:
+        """Run a bus action; a bus that fails (adapter gone, nothing acknowledging) stops the motors."""
+        if self.chain is None:
+            return False
+        try:
+            action()
+            return True
+        except (self.chain.can.CanError, OSError) as exc:
+            self._bus_failed(exc)
+            return False
+
+    def _bus_failed(self, exc: Exception) -> None:
+        self.fault = f"bus error: {exc}"
+        self.get_logger().error(self.fault, throttle_duration_sec=1.0)
+        self.active = False
+        self._off()
+
+    def _off(self) -> None:
+        if self.chain is not None:
+            try:
+                self.chain.off(self.present)
+            except Exception:  # noqa: BLE001 - best effort while failing safe
+                pass
+
+    def _close(self) -> None:
+        if self.chain is not None:
+            try:
+                self.chain.bus.shutdown()
+            except Exception:  # noqa: BLE001
+                pass
+            self.chain = None
+
+    # --- ROS callbacks ---------------------------------------------------------------------------
+    def _on_command(self, msg: JointTrajectory) -> None:
+        try:
+            cmd = from_joint_trajectory(msg, AGH)
+            unknown = [n for n in cmd.names if n not in self.present]
+            if unknown:
+                raise JointMessageError(f"joints not driven here (or their motor is missing): {unknown}")
+        except JointMessageError as exc:
+            self.counts["refused"] += 1
+            self.get_logger().error(f"refused command: {exc}", throttle_duration_sec=1.0)
+            return
+        cmd, reports = clamp_to_limits(cmd, AGH)
+        if reports:
+            self.counts["clamped"] += len(reports)
+            self.get_logger().warning("clamped: " + "; ".join(map(str, reports)), throttle_duration_sec=1.0)
+        for i, name in enumerate(cmd.names):
+            if cmd.effort is not None:
+                self.commands[name] = ("effort", float(cmd.effort[i]), 0.0)
+            else:
+                speed = float(cmd.velocity[i]) if cmd.velocity is not None else AGH.velocity_limit[AGH.index[name]]
+                self.commands[name] = ("position", float(cmd.position[i]), speed)
+        self.watchdog.feed(time.monotonic())
+
+    def _cycle(self) -> None:
+        if not self.active or self.chain is None:
+            return
+        if self.watchdog.check(time.monotonic()):
+            self.counts["watchdog_trips"] += 1
+            self.commands.clear()
+            self._off()
+            self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: motors off")
+        for joint in self.present:
+            kind, value, speed = self.commands.get(joint, ("read", 0.0, 0.0))
+            try:
+                if kind == "effort":
+                    self.chain.command_effort(joint, value, self.p["max_current"])
+                elif kind == "position":
+                    self.chain.command_position(joint, value, speed)
+                else:
+                    self.chain.read(joint)
+            except (TimeoutError, FrameError):
+                self.chain.state[joint].timeouts += 1
+                self.counts["motor_timeouts"] += 1
+            except (self.chain.can.CanError, OSError) as exc:
+                self._bus_failed(exc)
+                return
+        if self.present:
+            joint = self.present[self._rr % len(self.present)]
+            self._rr += 1
+            try:
+                self.chain.read_status(joint)
+            except (TimeoutError, FrameError):
+                self.chain.state[joint].timeouts += 1
+            except (self.chain.can.CanError, OSError) as exc:
+                self._bus_failed(exc)
+                return
+        self.counts["cycles"] += 1
+        st = self.chain.state
+        vec = JointVector(tuple(self.present), [st[j].position for j in self.present],
+                          [st[j].velocity for j in self.present], [st[j].effort for j in self.present])
+        self.pub_js.publish(to_joint_state(vec, self.get_clock().now().to_msg()))
+
+    def _diagnostics(self) -> None:
+        statuses = []
+        for c in self.configs:
+            s = self.chain.state[c.joint] if self.chain else None
+            missing = c.joint not in self.present
+            errors = list(s.status.errors) if s and s.status else []
+            level = diagnostics.ERROR if missing or errors else \
+                diagnostics.WARN if s and s.timeouts else diagnostics.OK
+            msg = "not answering" if missing else ", ".join(errors) or "ok"
+            statuses.append(diagnostics.status(
+                f"gyems_driver: {c.joint}", level, msg,
+                {"motor_id": c.motor_id, "temperature_c": s.temperature if s else float("nan"),
+                 "voltage_v": s.status.voltage if s and s.status else float("nan"), "errors": ",".join(errors),
+                 "timeouts": s.timeouts if s else 0}, hardware_id=f"x8pro/{c.motor_id}"))
+        bus = dict(self.chain.stats) if self.chain else {}
+        level = diagnostics.ERROR if self.fault.startswith(("bus error", "cannot open")) or self.chain is None else \
+            diagnostics.WARN if self.fault or self.counts["refused"] or self.watchdog.tripped else diagnostics.OK
+        statuses.append(diagnostics.status("gyems_driver", level, self.fault or "ok",
+                                           {**self.counts, **bus, "active": self.active,
+                                            "watchdog_tripped": self.watchdog.tripped},
+                                           hardware_id=f"{self.p['interface']}:{self.p['channel']}"))
+        self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), *statuses))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    spin_node(GyemsDriver, args)
+
+
+if __name__ == "__main__":
+    main()

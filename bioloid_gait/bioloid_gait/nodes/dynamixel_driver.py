@@ -1,0 +1,304 @@
+"""Node ``dynamixel_driver``: AX-12A servos on a Protocol 1.0 bus behind ``/joint_commands`` and ``/joint_states``.
+
+Lifecycle node: configure opens the port and pings every servo (a missing servo is reported by id and
+left out), activate makes each goal its present position and enables torque, deactivate disables
+torque, shutdown (and SIGINT/SIGTERM) disables torque and closes the port. With ``autostart`` (default)
+it configures and activates itself. Each cycle: one SYNC_WRITE (goal position + moving speed) when a
+fresh command is pending, one READ per servo, ``/joint_states``; ``/diagnostics`` at 1 Hz with each
+servo's voltage, temperature, error bits and timeouts. Watchdog: without a fresh command for
+``command_timeout`` the servos hold their present position or lose torque (``watchdog_action``).
+``~/recover`` (Trigger) rewrites the torque limit after an overload or heat shutdown and re-enables torque.
+"""
+
+from __future__ import annotations
+
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from bioloid_gait.dynamixel.bus import DxlError, DynamixelBus
+from bioloid_gait.dynamixel.chain import DynamixelChain, ServoMap, ServoState
+from bioloid_gait.dynamixel.transport import SerialTransport, TransportError
+from biped_msgs_py import diagnostics, topics
+from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory, to_joint_state
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.robots import BIOLOID
+from biped_msgs_py.spin import spin_node
+from biped_msgs_py.watchdog import CommandWatchdog
+
+_DEFAULT = ServoMap(BIOLOID.joint_names, (8, 10, 12, 14, 16, 18, 7, 9, 11, 13, 15, 17), (0.0,) * 12,
+                    (1, 1, -1, -1, -1, 1, 1, 1, 1, 1, 1, 1))
+SHUTDOWN_ERRORS = {"overload", "overheating"}
+
+
+class DynamixelDriver(LifecycleNode):
+    """Wires :class:`~bioloid_gait.dynamixel.chain.DynamixelChain` to ROS, failing safe."""
+
+    def __init__(self, transport_factory=None, **kwargs) -> None:
+        super().__init__("dynamixel_driver", **kwargs)
+        p = declare_parameters(self, [
+            Param("port", "/dev/ttyUSB0", "Serial port of the bus adapter", read_only=True),
+            Param("baud_rate", 1_000_000, "Bus speed in bit/s", 9600, 3_000_000, read_only=True),
+            Param("rate", 100.0, "Command/read cycle rate in Hz", 1.0, 500.0, read_only=True),
+            Param("read_timeout", 0.01, "Timeout of one status packet in s", 0.001, 1.0, read_only=True),
+            Param("status_return_level", 1, "The servos' status return level (0, 1, 2)", 0, 2, read_only=True),
+            Param("command_timeout", 0.5, "Watchdog: longest silence on /joint_commands in s", 0.01, 60.0),
+            Param("watchdog_action", "hold", "What the watchdog does", choices=("hold", "torque_off")),
+            Param("autostart", True, "Configure and activate at start (no lifecycle CLI needed)", read_only=True),
+            Param("joint_names", list(_DEFAULT.joint_names), "Joint of each servo", read_only=True),
+            Param("servo_ids", list(_DEFAULT.ids), "Bus id of each servo", read_only=True),
+            Param("offsets", list(_DEFAULT.offsets), "Joint angle at position 512 for each servo, rad", read_only=True),
+            Param("directions", list(_DEFAULT.directions), "+1 or -1 per servo (mounting)", read_only=True),
+        ])
+        self.p = p
+        self.servo_map = ServoMap(tuple(p["joint_names"]), tuple(p["servo_ids"]), tuple(p["offsets"]),
+                                  tuple(p["directions"]))
+        unknown = [n for n in self.servo_map.joint_names if n not in BIOLOID.index]
+        if unknown:
+            raise ValueError(f"joint_names not in the Bioloid description: {unknown}")
+        self.transport_factory = transport_factory or (lambda: SerialTransport(p["port"], p["baud_rate"]))
+        self.watchdog = CommandWatchdog(p["command_timeout"])
+        self.chain: DynamixelChain | None = None
+        self.present: list[str] = []
+        self.pending: dict[str, tuple[float, float]] = {}
+        self.states: dict[str, ServoState] = {}
+        self.health: dict[str, dict] = {n: {"timeouts": 0, "errors": ()} for n in self.servo_map.joint_names}
+        self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0}
+        self.fault = ""
+        self.active = False
+        self._health_rr = 0
+        self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+        self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
+        self.create_service(Trigger, "~/recover", self._on_recover)
+        self.create_timer(1.0 / p["rate"], self._cycle)
+        self.create_timer(1.0, self._diagnostics)
+        self.add_on_set_parameters_callback(self._on_set)
+        if p["autostart"]:
+            self.trigger_configure()
+            self.trigger_activate()
+
+    def _on_set(self, changes) -> SetParametersResult:
+        for c in changes:
+            if c.name == "command_timeout":
+                self.watchdog.timeout = float(c.value)
+        return SetParametersResult(successful=True)
+
+    # --- lifecycle -------------------------------------------------------------------------------
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Open the port and ping every servo; missing ones are reported and left out."""
+        try:
+            transport = self.transport_factory()
+        except TransportError as exc:
+            self.fault = str(exc)
+            self.get_logger().error(f"configure failed: {exc}")
+            return TransitionCallbackReturn.FAILURE
+        bus = DynamixelBus(transport, timeout=self.p["read_timeout"],
+                           status_return_level=self.p["status_return_level"])
+        self.chain = DynamixelChain(bus, self.servo_map)
+        missing = set(self.chain.probe())
+        self.present = [n for n, i in zip(self.servo_map.joint_names, self.servo_map.ids, strict=True)
+                        if i not in missing]
+        if missing:
+            self.fault = f"servos not answering: {sorted(missing)}"
+            self.get_logger().error(self.fault)
+        self.get_logger().info(f"{len(self.present)} of {len(self.servo_map.ids)} servos on {self.p['port']}")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Goals = present positions, then torque on."""
+        if not self._guard(self._read_all) or not self._guard(lambda: self.chain.hold_present(self.states)):
+            return TransitionCallbackReturn.FAILURE
+        ids = [self.servo_map.ids[self.chain.index[n]] for n in self.present]
+        if not self._guard(lambda: self.chain.set_torque(True, ids)):
+            return TransitionCallbackReturn.FAILURE
+        self.watchdog.reset()
+        self.active = True
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Torque off."""
+        self.active = False
+        self._torque_off()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Close the port."""
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Torque off, close the port."""
+        self.active = False
+        self._torque_off()
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def destroy_node(self) -> None:
+        """Torque off and close the port (SIGINT/SIGTERM end here), then destroy the node."""
+        self.active = False
+        self._torque_off()
+        self._close()
+        super().destroy_node()
+
+    # --- helpers ---------------------------------------------------------------------------------
+    def _guard(self, action) -> bool:
+        """Run a bus action; a lost port is a fault that stops commanding and turns torque off."""
+        if self.chain is None:
+            return False
+        try:
+            action()
+            return True
+        except TransportError as exc:
+            self._port_lost(exc)
+            return False
+
+    def _port_lost(self, exc: Exception) -> None:
+        self.fault = f"port lost: {exc}"
+        self.get_logger().error(self.fault, throttle_duration_sec=1.0)
+        self.active = False
+        self._torque_off()
+
+    def _torque_off(self) -> None:
+        if self.chain is not None:
+            try:
+                self.chain.set_torque(False)
+            except (TransportError, OSError):
+                pass
+
+    def _close(self) -> None:
+        if self.chain is not None:
+            self.chain.bus.transport.close()
+            self.chain = None
+
+    def _read_all(self) -> None:
+        for name in self.present:
+            try:
+                s = self.chain.read_state(name)
+            except (TimeoutError, DxlError) as exc:
+                self.health[name]["timeouts"] += 1
+                self.health[name]["last_error"] = str(exc)
+                continue
+            self.states[name] = s
+            self.health[name]["errors"] = s.errors
+            if SHUTDOWN_ERRORS & set(s.errors) and not self.health[name].get("shutdown"):
+                self.health[name]["shutdown"] = True
+                self.get_logger().error(f"{name}: {', '.join(s.errors)} shutdown: torque limit zeroed; "
+                                        "call ~/recover when safe")
+
+    # --- ROS callbacks ---------------------------------------------------------------------------
+    def _now(self) -> float:
+        return time.monotonic()
+
+    def _on_command(self, msg: JointTrajectory) -> None:
+        try:
+            cmd = from_joint_trajectory(msg, BIOLOID)
+            unknown = [n for n in cmd.names if n not in self.chain.index] if self.chain else list(cmd.names)
+            if unknown:
+                raise JointMessageError(f"joints not driven here: {unknown}")
+            if cmd.position is None:
+                raise JointMessageError("AX-12A servos take positions (and moving speeds), not efforts")
+        except JointMessageError as exc:
+            self.counts["refused"] += 1
+            self.get_logger().error(f"refused command: {exc}", throttle_duration_sec=1.0)
+            return
+        cmd, reports = clamp_to_limits(cmd, BIOLOID)
+        if reports:
+            self.counts["clamped"] += len(reports)
+            self.get_logger().warning("clamped: " + "; ".join(map(str, reports)), throttle_duration_sec=1.0)
+        speeds = cmd.velocity if cmd.velocity is not None else BIOLOID.velocity_limit[:len(cmd.names)]
+        for name, q, v in zip(cmd.names, cmd.position, speeds, strict=True):
+            if name in self.present:
+                self.pending[name] = (float(q), float(v))
+        if self.watchdog.feed(self._now()) and self.p["watchdog_action"] == "torque_off" and self.active:
+            ids = [self.servo_map.ids[self.chain.index[n]] for n in self.present]
+            self._guard(lambda: self.chain.set_torque(True, ids))
+
+    def _cycle(self) -> None:
+        if not self.active or self.chain is None:
+            return
+        now = self._now()
+        if self.watchdog.check(now):
+            self.counts["watchdog_trips"] += 1
+            self.pending.clear()
+            if self.p["watchdog_action"] == "torque_off":
+                self._guard(self._torque_off_strict)
+            else:
+                self._guard(lambda: self.chain.hold_present(self.states))
+            self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: {self.p['watchdog_action']}")
+        if self.pending:
+            goals, self.pending = self.pending, {}
+            if not self._guard(lambda: self.chain.write_goals(goals)):
+                return
+        if not self._guard(self._read_all):
+            return
+        if self.present:
+            name = self.present[self._health_rr % len(self.present)]
+            self._health_rr += 1
+            try:
+                volts, temp, errors = self.chain.read_health(name)
+                self.health[name].update(voltage=volts, temperature=temp, errors=errors)
+            except (TimeoutError, DxlError):
+                self.health[name]["timeouts"] += 1
+            except TransportError as exc:
+                self._port_lost(exc)
+                return
+        self.counts["cycles"] += 1
+        names = [n for n in self.present if n in self.states]
+        vec = JointVector(tuple(names), [self.states[n].position for n in names],
+                          [self.states[n].velocity for n in names], [self.states[n].effort for n in names])
+        self.pub_js.publish(to_joint_state(vec, self.get_clock().now().to_msg()))
+
+    def _torque_off_strict(self) -> None:
+        self.chain.set_torque(False)
+
+    def _on_recover(self, _req, resp: Trigger.Response) -> Trigger.Response:
+        if self.chain is None:
+            resp.success, resp.message = False, "not configured"
+            return resp
+        done = []
+        for name in self.present:
+            if self.health[name].get("shutdown") or SHUTDOWN_ERRORS & set(self.health[name]["errors"]):
+                if self._guard(lambda n=name: self.chain.recover(n)):
+                    self.health[name]["shutdown"] = False
+                    done.append(name)
+        resp.success, resp.message = True, f"torque limit restored on {done or 'no servo (none shut down)'}"
+        return resp
+
+    def _diagnostics(self) -> None:
+        statuses = []
+        for name, i in zip(self.servo_map.joint_names, self.servo_map.ids, strict=True):
+            h = self.health[name]
+            missing = name not in self.present
+            errs = list(h["errors"])
+            level = diagnostics.ERROR if missing or SHUTDOWN_ERRORS & set(errs) else \
+                diagnostics.WARN if errs or h["timeouts"] else diagnostics.OK
+            msg = "not answering" if missing else ", ".join(errs) or (f"{h['timeouts']} timeouts" if h["timeouts"]
+                                                                      else "ok")
+            statuses.append(diagnostics.status(
+                f"dynamixel_driver: {name}", level, msg,
+                {"id": i, "voltage_v": h.get("voltage", float("nan")),
+                 "temperature_c": h.get("temperature", float("nan")), "errors": ",".join(errs),
+                 "timeouts": h["timeouts"], "last_error": h.get("last_error", "")},
+                hardware_id=f"ax12a/{i}"))
+        bus = self.chain.bus.stats.as_dict(self.chain.bus.parser) if self.chain else {}
+        level = diagnostics.ERROR if self.fault.startswith("port lost") or self.chain is None else \
+            diagnostics.WARN if self.fault or self.counts["refused"] or self.watchdog.tripped else diagnostics.OK
+        statuses.append(diagnostics.status("dynamixel_driver", level, self.fault or "ok",
+                                           {**self.counts, **bus, "active": self.active,
+                                            "watchdog_tripped": self.watchdog.tripped}, hardware_id=self.p["port"]))
+        self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), *statuses))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    spin_node(DynamixelDriver, args)
+
+
+if __name__ == "__main__":
+    main()
