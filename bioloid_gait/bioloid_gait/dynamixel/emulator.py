@@ -186,6 +186,7 @@ class SimulatedBus:
         self.rng = random.Random(self.seed)
         self.unplugged = False
         self.injected: dict[str, int] = dict.fromkeys(FAULT_KINDS, 0)
+        self.log: list[tuple[str, int]] = []  # (fault kind, servo id) in injection order
 
     @classmethod
     def with_ids(cls, ids, **kw) -> SimulatedBus:
@@ -213,9 +214,9 @@ class SimulatedBus:
             out.extend(self._handle(pkt))
         return out
 
-    def __call__(self, data: bytes) -> bytes:
-        """In-memory use (:class:`~.transport.PipeTransport`): answers at once, delays ignored."""
-        return b"".join(r.data for r in self.receive(data))
+    def __call__(self, data: bytes) -> list[Reply]:
+        """In-memory use (:class:`~.transport.PipeTransport`): the replies with their delays."""
+        return self.receive(data)
 
     def _handle(self, pkt: Packet) -> list[Reply]:
         if pkt.code == Inst.SYNC_WRITE and pkt.servo_id == BROADCAST and len(pkt.params) >= 2:
@@ -282,6 +283,7 @@ class SimulatedBus:
         if fault is None:
             return [Reply(data, delay)]
         self.injected[fault.kind] += 1
+        self.log.append((fault.kind, servo.servo_id))
         kind = fault.kind
         if kind == "no_reply":
             return []

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import select
+import termios
 import threading
 import time
 from abc import ABC, abstractmethod
@@ -76,7 +77,7 @@ class SerialTransport(Transport):
         """Send ``data``."""
         try:
             self.ser.write(data)
-        except (self._serial_mod.SerialException, OSError) as exc:
+        except (self._serial_mod.SerialException, OSError, termios.error) as exc:
             raise TransportError(f"{self.port}: write failed: {exc}") from exc
 
     def read(self, timeout: float) -> bytes:
@@ -86,7 +87,7 @@ class SerialTransport(Transport):
             if not ready:
                 return b""
             data = os.read(self.ser.fileno(), 4096)
-        except (self._serial_mod.SerialException, OSError, ValueError, TypeError) as exc:
+        except (self._serial_mod.SerialException, OSError, ValueError, TypeError, termios.error) as exc:
             raise TransportError(f"{self.port}: read failed: {exc}") from exc
         if not data:
             raise TransportError(f"{self.port}: port closed")
@@ -96,57 +97,65 @@ class SerialTransport(Transport):
         """Drop unread input."""
         try:
             self.ser.reset_input_buffer()
-        except (self._serial_mod.SerialException, OSError) as exc:
+        except (self._serial_mod.SerialException, OSError, termios.error) as exc:
             raise TransportError(f"{self.port}: {exc}") from exc
 
     def close(self) -> None:
         """Close the port."""
         try:
             self.ser.close()
-        except (self._serial_mod.SerialException, OSError):
+        except (self._serial_mod.SerialException, OSError, termios.error):
             pass
 
 
 class PipeTransport(Transport):
-    """In-memory link to a device model in the same process (unit tests): ``device(bytes) -> bytes``.
+    """In-memory link to a device model in the same process (tests, benchmarks).
 
-    ``device`` is called with each write and returns what the device answers; the answer is readable
-    at once. Closing it (``unplug``) makes every later call raise :class:`TransportError`.
+    ``device(data)`` is called with each write and returns the answer: bytes (readable at once) or a
+    list of items with ``data`` and ``delay`` (s), readable that long after the write. Closing it
+    (``unplug``) makes every later call raise :class:`TransportError`.
     """
 
     def __init__(self, device) -> None:
         self.device = device
-        self._rx = bytearray()
+        self._rx: list[tuple[float, bytes]] = []
         self._cond = threading.Condition()
         self.closed = False
 
     def write(self, data: bytes) -> None:
-        """Hand ``data`` to the device; its answer becomes readable."""
-        if self.closed:
+        """Hand ``data`` to the device; its answer becomes readable (after its delay)."""
+        if self.closed or getattr(self.device, "unplugged", False):
             raise TransportError("pipe closed")
         answer = self.device(bytes(data))
+        now = time.monotonic()
+        items = [(now, answer)] if isinstance(answer, bytes | bytearray) else [(now + a.delay, a.data) for a in answer]
         with self._cond:
-            self._rx += answer
+            self._rx.extend(i for i in items if i[1])
+            self._rx.sort(key=lambda i: i[0])
             self._cond.notify_all()
 
     def read(self, timeout: float) -> bytes:
-        """The device's pending answer, waiting up to ``timeout`` s."""
+        """Answers due within ``timeout`` s."""
         deadline = time.monotonic() + timeout
         with self._cond:
-            while not self._rx:
+            while True:
                 if self.closed:
                     raise TransportError("pipe closed")
-                left = deadline - time.monotonic()
-                if left <= 0:
+                now = time.monotonic()
+                due = [d for t, d in self._rx if t <= now]
+                if due:
+                    self._rx = [(t, d) for t, d in self._rx if t > now]
+                    return b"".join(due)
+                wake = min([deadline] + [t for t, _ in self._rx])
+                if now >= deadline:
                     return b""
-                self._cond.wait(left)
-            data, self._rx = bytes(self._rx), bytearray()
-            return data
+                self._cond.wait(wake - now)
 
     def reset_input(self) -> None:
-        """Drop unread input."""
+        """Drop unread input (answers already due)."""
+        now = time.monotonic()
         with self._cond:
-            self._rx.clear()
+            self._rx = [(t, d) for t, d in self._rx if t > now]
 
     def close(self) -> None:
         """Unplug: later calls raise."""

@@ -13,6 +13,7 @@ servo's voltage, temperature, error bits and timeouts. Watchdog: without a fresh
 from __future__ import annotations
 
 import time
+from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
@@ -67,7 +68,8 @@ class DynamixelDriver(LifecycleNode):
         self.present: list[str] = []
         self.pending: dict[str, tuple[float, float]] = {}
         self.states: dict[str, ServoState] = {}
-        self.health: dict[str, dict] = {n: {"timeouts": 0, "errors": ()} for n in self.servo_map.joint_names}
+        self.health: dict[str, dict] = {n: {"timeouts": 0, "errors": (), "error_counts": Counter()}
+                                        for n in self.servo_map.joint_names}
         self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0}
         self.fault = ""
         self.active = False
@@ -185,11 +187,15 @@ class DynamixelDriver(LifecycleNode):
                 self.health[name]["last_error"] = str(exc)
                 continue
             self.states[name] = s
-            self.health[name]["errors"] = s.errors
+            self._note_errors(name, s.errors)
             if SHUTDOWN_ERRORS & set(s.errors) and not self.health[name].get("shutdown"):
                 self.health[name]["shutdown"] = True
                 self.get_logger().error(f"{name}: {', '.join(s.errors)} shutdown: torque limit zeroed; "
                                         "call ~/recover when safe")
+
+    def _note_errors(self, name: str, errors: tuple[str, ...]) -> None:
+        self.health[name]["errors"] = errors
+        self.health[name]["error_counts"].update(errors)
 
     # --- ROS callbacks ---------------------------------------------------------------------------
     def _now(self) -> float:
@@ -242,7 +248,8 @@ class DynamixelDriver(LifecycleNode):
             self._health_rr += 1
             try:
                 volts, temp, errors = self.chain.read_health(name)
-                self.health[name].update(voltage=volts, temperature=temp, errors=errors)
+                self.health[name].update(voltage=volts, temperature=temp)
+                self._note_errors(name, errors)
             except (TimeoutError, DxlError):
                 self.health[name]["timeouts"] += 1
             except TransportError as exc:
@@ -284,6 +291,7 @@ class DynamixelDriver(LifecycleNode):
                 f"dynamixel_driver: {name}", level, msg,
                 {"id": i, "voltage_v": h.get("voltage", float("nan")),
                  "temperature_c": h.get("temperature", float("nan")), "errors": ",".join(errs),
+                 "error_counts": ",".join(f"{k}={v}" for k, v in sorted(h["error_counts"].items())),
                  "timeouts": h["timeouts"], "last_error": h.get("last_error", "")},
                 hardware_id=f"ax12a/{i}"))
         bus = self.chain.bus.stats.as_dict(self.chain.bus.parser) if self.chain else {}

@@ -1,0 +1,110 @@
+import pytest
+
+from bioloid_gait.dynamixel.bus import DxlTimeoutError, DynamixelBus
+from bioloid_gait.dynamixel.chain import DynamixelChain, ServoMap
+from bioloid_gait.dynamixel.emulator import AX12, Fault, SimulatedBus, error_bit
+from bioloid_gait.dynamixel.protocol import Addr
+from bioloid_gait.dynamixel.transport import PipeTransport, TransportError
+
+
+@pytest.fixture
+def sim():
+    bus = SimulatedBus.with_ids([1, 2, 3])
+    return bus, DynamixelBus(PipeTransport(bus), timeout=0.01, status_return_level=2)
+
+
+def test_factory_control_table():
+    s = AX12(7)
+    assert s.word(Addr.MODEL) == 12 and s.servo_id == 7
+    assert s.table[Addr.RETURN_DELAY] == 250 and s.table[Addr.STATUS_RETURN] == 2
+    assert s.word(Addr.TORQUE_LIMIT) == s.word(Addr.MAX_TORQUE) == 1023
+    assert s.table[Addr.ALARM_SHUTDOWN] == 0x24
+
+
+def test_read_write_ping(sim):
+    bus, client = sim
+    assert client.ping(2).servo_id == 2
+    client.write(2, Addr.GOAL_POSITION, (700).to_bytes(2, "little"))
+    assert bus.servos[2].word(Addr.GOAL_POSITION) == 700
+    assert client.read(2, Addr.GOAL_POSITION, 2).params == (700).to_bytes(2, "little")
+    with pytest.raises(DxlTimeoutError):
+        client.ping(9)
+
+
+def test_status_return_level(sim):
+    bus, client = sim
+    bus.servos[1].table[Addr.STATUS_RETURN] = 0
+    assert client.ping(1).servo_id == 1  # PING is always answered
+    with pytest.raises(DxlTimeoutError):
+        client.read(1, Addr.PRESENT_POSITION, 2)
+
+
+def test_motion_and_sync_write(sim):
+    bus, client = sim
+    chain = DynamixelChain(client, ServoMap(("a", "b"), (1, 2), (0.0, 0.0), (1, -1)))
+    chain.set_torque(True)
+    chain.write_goals({"a": (0.5, 2.0), "b": (0.5, 2.0)})
+    assert bus.servos[2].word(Addr.GOAL_POSITION) < 512 < bus.servos[1].word(Addr.GOAL_POSITION)
+    for _ in range(200):
+        bus.step(0.005)
+    assert chain.read_state("a").position == pytest.approx(0.5, abs=0.01)
+    assert chain.read_state("b").position == pytest.approx(0.5, abs=0.01)
+    volts, temp, errors = chain.read_health("a")
+    assert volts == 12.0 and 20 < temp < 80 and errors == ()
+
+
+def test_overload_shutdown_and_recovery(sim):
+    bus, client = sim
+    chain = DynamixelChain(client, ServoMap(("a",), (1,), (0.0,), (1,)))
+    chain.set_torque(True)
+    bus.servos[1].load = 2.0  # above the 1.5 N m stall torque
+    for _ in range(50):
+        bus.step(0.01)
+    state = chain.read_state("a")
+    assert "overload" in state.errors
+    assert bus.servos[1].word(Addr.TORQUE_LIMIT) == 0
+    bus.servos[1].load = 0.2
+    chain.recover("a")
+    bus.step(0.01)
+    assert bus.servos[1].word(Addr.TORQUE_LIMIT) == 1023
+    assert chain.read_state("a").errors == ()
+
+
+@pytest.mark.parametrize(("kind", "check"), [
+    ("no_reply", lambda c: c.stats.timeouts == 1),
+    ("truncated", lambda c: c.stats.timeouts == 1),
+    ("corrupted", lambda c: c.stats.timeouts == 1 and c.parser.bad_checksums + c.parser.dropped >= 1),
+    ("wrong_id", lambda c: c.stats.wrong_id == 1),
+    ("slow", lambda c: c.stats.timeouts == 1),
+])
+def test_faults_that_lose_the_reply(sim, kind, check):
+    bus, client = sim
+    bus.inject(Fault(kind, servo_id=1, delay=0.05))
+    with pytest.raises(DxlTimeoutError):
+        client.read(1, Addr.PRESENT_POSITION, 8)
+    assert check(client)
+    assert client.read(1, Addr.PRESENT_POSITION, 8).servo_id == 1  # the next one works
+
+
+def test_garbage_is_skipped_and_error_bits_are_reported(sim):
+    bus, client = sim
+    bus.inject(Fault("garbage", servo_id=1))
+    assert client.read(1, Addr.PRESENT_POSITION, 8).servo_id == 1
+    assert client.parser.dropped >= 1
+    bus.inject(Fault("error_bits", servo_id=1, bits=error_bit("overheating") | error_bit("range")))
+    assert set(client.read(1, Addr.PRESENT_POSITION, 8).errors) == {"overheating", "range"}
+
+
+def test_unplugged_port_raises_transport_error(sim):
+    bus, client = sim
+    bus.inject(Fault("unplugged"))
+    with pytest.raises(DxlTimeoutError):
+        client.ping(1)
+    with pytest.raises(TransportError):
+        client.ping(1)
+
+
+def test_probe_reports_missing_ids(sim):
+    _, client = sim
+    chain = DynamixelChain(client, ServoMap(("a", "b", "c"), (1, 5, 3), (0.0,) * 3, (1, 1, 1)))
+    assert chain.probe() == [5]

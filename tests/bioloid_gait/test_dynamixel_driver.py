@@ -1,0 +1,138 @@
+"""dynamixel_driver as its own process against a simulated AX-12A bus served on a pty by the test."""
+
+import math
+import signal
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from biped_msgs_py import topics
+from biped_msgs_py.convert import JointVector, to_joint_trajectory
+from biped_msgs_py.diagnostics import latest_value
+from bioloid_gait.dynamixel.emulator import AX12, Fault, SimulatedBus, error_bit
+from bioloid_gait.dynamixel.protocol import Addr, rad_to_position
+from bioloid_gait.dynamixel.pty_bus import PtyBus
+
+JOINTS = ["l_knee", "r_knee", "l_hip_pitch"]
+
+
+@pytest.fixture
+def servos():
+    bus = SimulatedBus(servos={i: AX12(i) for i in (1, 2, 3)})
+    for s in bus.servos.values():
+        s.table[Addr.RETURN_DELAY] = 0
+    server = PtyBus(bus)
+    yield bus, server
+    server.close()
+
+
+def _start(start_node, server, ids=(1, 2, 3), **extra):
+    params = {"port": server.port, "joint_names": "[" + ",".join(JOINTS) + "]",
+              "servo_ids": "[" + ",".join(map(str, ids)) + "]", "offsets": "[0.0,0.0,0.0]",
+              "directions": "[1,-1,1]", "rate": 100.0, **extra}
+    return start_node("bioloid_gait.nodes.dynamixel_driver", **params)
+
+
+class Probe:
+    def __init__(self, ros):
+        self.node = ros.node()
+        self.js, self.diag = [], []
+        self.node.create_subscription(JointState, topics.JOINT_STATES, self.js.append, 100)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.diag.append, 100)
+        self.cmd = self.node.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
+
+    def send(self, **joints):
+        names = tuple(joints)
+        self.cmd.publish(to_joint_trajectory(JointVector(names, position=[joints[n] for n in names],
+                                                          velocity=[2.0] * len(names))))
+
+    def value(self, key, name="dynamixel_driver"):
+        return latest_value(self.diag, key, name)
+
+
+def test_commands_states_refusals_and_torque_off_on_sigint(ros, servos, start_node):
+    bus, server = servos
+    proc = _start(start_node, server, command_timeout=5.0)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and list(probe.js[-1].name) == JOINTS, what="joint states")
+    assert all(s.table[Addr.TORQUE_ENABLE] == 1 for s in bus.servos.values())
+    ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0)
+    probe.send(l_knee=0.5, r_knee=0.4)
+    ros.wait_for(lambda: bus.servos[1].word(Addr.GOAL_POSITION) == rad_to_position(0.5), what="goal register")
+    assert bus.servos[2].word(Addr.GOAL_POSITION) == rad_to_position(0.4, 0.0, -1)
+    ros.wait_for(lambda: abs(probe.js[-1].position[0] - 0.5) < 0.01 and abs(probe.js[-1].position[1] - 0.4) < 0.01,
+                 what="servos at their goals")
+    goal = bus.servos[1].word(Addr.GOAL_POSITION)
+    for bad in (to_joint_trajectory(JointVector(("l_knee",), position=[math.nan])),
+                to_joint_trajectory(JointVector(("l_knee", "r_elbow"), position=[0.1, 0.1])),
+                to_joint_trajectory(JointVector(("l_knee",), effort=[0.2]))):
+        probe.cmd.publish(bad)
+    ros.wait_for(lambda: probe.value("refused") == "3", what="refusals on /diagnostics")
+    assert bus.servos[1].word(Addr.GOAL_POSITION) == goal
+    probe.send(l_knee=9.0)  # beyond the knee's 2.3 rad: clamped
+    ros.wait_for(lambda: probe.value("clamped") == "1", what="clamp reported")
+    assert bus.servos[1].word(Addr.GOAL_POSITION) == rad_to_position(2.3)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=20)
+    assert all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values())
+
+
+@pytest.mark.parametrize("action", ["hold", "torque_off"])
+def test_watchdog(ros, servos, start_node, action):
+    bus, server = servos
+    _start(start_node, server, command_timeout=0.3, watchdog_action=action)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0)
+    probe.send(l_knee=1.5)  # a slow move...
+    t_sent = time.monotonic()
+    ros.wait_for(lambda: probe.value("watchdog_trips") == "1", what="watchdog trip")  # ...cut short
+    if action == "torque_off":
+        assert all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values())
+        probe.send(l_knee=0.2)  # a fresh command brings torque back
+        ros.wait_for(lambda: bus.servos[1].table[Addr.TORQUE_ENABLE] == 1, what="torque back on")
+    else:
+        held = bus.servos[1].word(Addr.GOAL_POSITION)
+        assert held < rad_to_position(1.5) and abs(held - bus.servos[1].word(Addr.PRESENT_POSITION)) <= 20
+        assert bus.servos[1].table[Addr.TORQUE_ENABLE] == 1
+    assert time.monotonic() - t_sent >= 0.3
+
+
+def test_missing_servo_is_reported_by_id_and_the_rest_runs(ros, servos, start_node):
+    _, server = servos
+    _start(start_node, server, ids=(1, 2, 9))
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and list(probe.js[-1].name) == JOINTS[:2], what="states of the present servos")
+    ros.wait_for(lambda: any(st.name == "dynamixel_driver: l_hip_pitch" and st.message == "not answering"
+                             and st.level == b"\x02" for a in probe.diag for st in a.status), what="missing servo")
+    assert any("9" in st.message for a in probe.diag for st in a.status if st.name == "dynamixel_driver")
+
+
+def test_faults_are_surfaced_and_overload_recovered(ros, servos, start_node):
+    bus, server = servos
+    _start(start_node, server, command_timeout=30.0)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js, what="joint states")
+    for kind in ("no_reply", "corrupted", "wrong_id", "garbage", "slow"):
+        bus.inject(Fault(kind, servo_id=1, count=3, delay=0.05))
+    bus.inject(Fault("error_bits", servo_id=2, bits=error_bit("range")))
+    ros.wait_for(lambda: not bus.faults, what="faults consumed")
+    ros.wait_for(lambda: int(latest_value(probe.diag, "timeouts", "dynamixel_driver: l_knee") or "0") >= 9
+                 and probe.value("wrong_id") not in (None, "0") and probe.value("bytes_dropped") not in (None, "0")
+                 and "range=1" in (latest_value(probe.diag, "error_counts", "dynamixel_driver: r_knee") or ""),
+                 what="every fault on /diagnostics")
+    n = len(probe.js)
+    ros.wait_for(lambda: len(probe.js) > n + 20, what="still publishing")
+
+    bus.servos[3].load = 2.0  # the hip stalls: overload shutdown
+    ros.wait_for(lambda: any(st.name == "dynamixel_driver: l_hip_pitch" and "overload" in st.message
+                             and st.level == b"\x02" for a in probe.diag[-3:] for st in a.status),
+                 what="overload shutdown reported")
+    assert bus.servos[3].word(Addr.TORQUE_LIMIT) == 0
+    bus.servos[3].load = 0.1
+    resp = ros.call(probe.node.create_client(Trigger, "/dynamixel_driver/recover"), Trigger.Request())
+    assert resp.success and "l_hip_pitch" in resp.message
+    assert bus.servos[3].word(Addr.TORQUE_LIMIT) == 1023
