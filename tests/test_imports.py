@@ -22,6 +22,7 @@ ALLOWED = {
     "biped_msgs_py.msgdefs": set(),
     "biped_msgs_py.run_graph": set(),
     "biped_msgs_py.diagnostics": set(),
+    "biped_msgs_py.watchdog": set(),
     "biped_sim_bridge.actuators": set(),
     "biped_sim_bridge.urdf_gen": set(),
     "biped_sim_bridge.world": {"pybullet"},
@@ -42,7 +43,20 @@ ALLOWED = {
     "bioloid_gait.nodes.gait_generator": {"rclpy"},
     "bioloid_gait.nodes.leg_ik": {"rclpy"},
     "bioloid_gait.nodes.course_referee": {"rclpy"},
+    "bioloid_gait.dynamixel.protocol": set(),
+    "bioloid_gait.dynamixel.transport": set(),  # pyserial only when a SerialTransport is opened
+    "bioloid_gait.dynamixel.bus": set(),
+    "bioloid_gait.dynamixel.chain": set(),
+    "bioloid_gait.dynamixel.emulator": set(),
+    "bioloid_gait.dynamixel.pty_bus": set(),
+    "bioloid_gait.nodes.dynamixel_driver": {"rclpy"},
+    "agh_biped_control.gyems.protocol": set(),
+    "agh_biped_control.gyems.chain": set(),  # python-can only when a chain is built
+    "agh_biped_control.gyems.emulator": set(),
+    "agh_biped_control.gyems.slcan_adapter": set(),
+    "agh_biped_control.nodes.gyems_driver": {"rclpy"},
     "agh_biped_control": set(),
+    # drivers never import pybullet, osqp or mcap: checked by the tables above
 }
 
 
@@ -62,11 +76,12 @@ def test_module_imports_only_what_its_job_needs(module):
 def test_every_module_is_listed():
     import pkgutil
 
+    import agh_biped_control
     import bioloid_gait
     import biped_msgs_py
     import biped_sim_bridge
 
-    for pkg in (biped_msgs_py, biped_sim_bridge, bioloid_gait):
+    for pkg in (biped_msgs_py, biped_sim_bridge, bioloid_gait, agh_biped_control):
         for info in pkgutil.walk_packages(pkg.__path__, prefix=pkg.__name__ + "."):
             if not info.ispkg:
                 assert info.name in ALLOWED, f"add {info.name} to ALLOWED"

@@ -108,7 +108,7 @@ class X8ProSim:
             volts = round(self.voltage * 10)
             temp = max(-128, min(127, round(self.temperature)))
             if v2:
-                return bytes([Cmd.STATUS1]) + struct.pack("<bBHBB", temp, 0, volts, 0, self.flags & 0xFF)
+                return bytes([Cmd.STATUS1]) + struct.pack("<bBHHB", temp, 0, volts, 0, self.flags & 0xFF)
             return bytes([Cmd.STATUS1]) + struct.pack("<bBBHH", temp, 0, 0, volts, self.flags & 0xFFFF)
         if cmd in (Cmd.OFF, Cmd.STOP) or (cmd == Cmd.RUN and v2):
             self.mode = "off" if cmd != Cmd.RUN else self.mode

@@ -1,0 +1,109 @@
+import math
+import time
+
+import can
+import pytest
+
+from agh_biped_control.gyems.chain import GyemsChain, GyemsTimeoutError, MotorConfig
+from agh_biped_control.gyems.emulator import Fault, MotorSet, VirtualBusServer
+
+JOINTS = ("l_hip", "l_knee", "r_hip", "r_knee")
+
+
+@pytest.fixture(params=["v2", "v3"])
+def setup(request):
+    channel = f"test_{request.param}_{id(request)}"
+    motors = MotorSet.with_ids([1, 2, 3, 4], request.param)
+    server = VirtualBusServer(motors, channel)
+    bus = can.Bus(interface="virtual", channel=channel)
+    gear = 9.0 if request.param == "v2" else 6.2
+    configs = [MotorConfig(j, i + 1, gear, 2.6, 2.0 if j.endswith("knee") else 1.0) for i, j in enumerate(JOINTS)]
+    chain = GyemsChain(bus, request.param, configs, timeout=0.02)
+    yield motors, chain
+    bus.shutdown()
+    server.close()
+
+
+def test_probe_start_and_effort(setup):
+    motors, chain = setup
+    assert chain.probe() == []
+    chain.start(list(JOINTS))
+    chain.command_effort("l_knee", 2.6 * 2.0 * 1.5, max_current=20.0)  # 1.5 A through a 2:1 belt
+    assert motors.motors[2].mode == "torque" and motors.motors[2].target == pytest.approx(1.5, abs=0.02)
+    chain.command_effort("l_hip", 1000.0, max_current=5.0)
+    assert motors.motors[1].target == pytest.approx(5.0, abs=0.02)  # clipped to max_current
+
+
+def test_position_commands_and_angles_track_the_motor(setup):
+    motors, chain = setup
+    chain.start(list(JOINTS))
+    deadline = time.monotonic() + 1.0  # 0.8 rad at 4 rad/s takes 0.2 s
+    while time.monotonic() < deadline:
+        chain.command_position("r_hip", 0.8, max_speed=4.0)
+    assert chain.state["r_hip"].position == pytest.approx(0.8, abs=0.02)
+    assert motors.motors[3].theta == pytest.approx(0.8, abs=0.02)
+
+
+def test_v2_encoder_unwraps_across_turns():
+    motors = MotorSet.with_ids([1], "v2")
+    server = VirtualBusServer(motors, "unwrap")
+    bus = can.Bus(interface="virtual", channel="unwrap")
+    try:
+        chain = GyemsChain(bus, "v2", [MotorConfig("l_hip", 1, 9.0, 2.6)], timeout=0.02)
+        motors.motors[1].theta = 0.3
+        chain.start(["l_hip"])
+        target = 0.3 + 3.0  # 3 rad at the output is 27 rad = 4.3 motor turns
+        deadline = time.monotonic() + 1.5  # 3 rad at 6 rad/s takes 0.5 s
+        while time.monotonic() < deadline:
+            chain.command_position("l_hip", target, max_speed=6.0)
+        assert chain.state["l_hip"].position == pytest.approx(motors.motors[1].theta, abs=0.01)
+        assert chain.state["l_hip"].position == pytest.approx(target, abs=0.03)
+    finally:
+        bus.shutdown()
+        server.close()
+
+
+def test_stray_frames_error_frames_and_timeouts_are_counted(setup):
+    motors, chain = setup
+    for kind in ("wrong_id", "garbage", "corrupted"):
+        motors.inject(Fault(kind, motor_id=1))
+        if kind == "garbage":
+            chain.read("l_hip")  # the real reply still arrives after the noise
+        else:
+            with pytest.raises(GyemsTimeoutError):
+                chain.read("l_hip")
+    assert chain.stats["stray_frames"] >= 3
+    motors.inject(Fault("truncated", motor_id=1))
+    with pytest.raises(GyemsTimeoutError):
+        chain.read("l_hip")
+    assert chain.stats["bad_frames"] == 1
+    if motors.version == "v3":
+        motors.inject(Fault("error_frame", motor_id=1))
+        chain.read("l_hip")
+        assert chain.stats["error_frames"] == 1
+    motors.inject(Fault("error_bits", motor_id=2, flags=0x08))
+    chain.read("l_knee")
+    assert chain.read_status("l_knee").errors
+
+
+def test_missing_motor_and_off(setup):
+    motors, chain = setup
+    del motors.motors[4]
+    assert chain.probe() == ["r_knee"]
+    chain.command_effort("l_hip", 1.0, 10.0)
+    assert chain.off(list(JOINTS)) == ["r_knee"]
+    assert all(m.mode == "off" for m in motors.motors.values())
+
+
+def test_send_errors_propagate_and_are_counted(setup):
+    _, chain = setup
+
+    class Refusing:
+        def send(self, msg, timeout=None):
+            raise can.CanOperationError("no ACK")
+
+    chain.bus = Refusing()
+    with pytest.raises(can.CanError):
+        chain.read("l_hip")
+    assert chain.stats["send_errors"] == 1
+    assert not math.isnan(chain.timeout)

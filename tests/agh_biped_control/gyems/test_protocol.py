@@ -1,0 +1,55 @@
+import pytest
+
+from agh_biped_control.gyems.protocol import Cmd, FrameError, GyemsProtocol
+
+V2, V3 = GyemsProtocol("v2"), GyemsProtocol("v3")
+
+
+def test_golden_v3_frames():
+    fb = V3.feedback(bytes.fromhex("9C 32 64 00 F4 01 2D 00"))
+    assert (fb.temperature, fb.current, fb.speed_dps, fb.angle) == (50.0, 1.0, 500.0, 45.0)
+    assert V3.position(360.0, 500.0) == bytes.fromhex("A4 00 F4 01 A0 8C 00 00")
+
+
+def test_ids_per_generation():
+    assert V2.request_id(3) == V3.request_id(3) == 0x143
+    assert V2.reply_id(3) == 0x143 and V3.reply_id(3) == 0x243
+    assert V3.motor_of_reply(0x243) == 3 and V3.motor_of_reply(0x143) is None
+    with pytest.raises(ValueError):
+        V3.request_id(33)
+    with pytest.raises(ValueError):
+        GyemsProtocol("v4")
+
+
+def test_torque_scalings_differ():
+    assert V2.torque(32.0)[4:6] == (2000).to_bytes(2, "little", signed=True)
+    assert V2.torque(-100.0)[4:6] == (-2000).to_bytes(2, "little", signed=True)  # clipped
+    assert V3.torque(1.5)[4:6] == (150).to_bytes(2, "little", signed=True)
+    assert V2.feedback(bytes([0xA1, 30]) + (2048).to_bytes(2, "little", signed=True) + bytes(4)).current == 33.0
+    assert V2.speed(-12.5)[4:8] == (-1250).to_bytes(4, "little", signed=True)
+
+
+def test_status_and_multi_turn_layouts():
+    v2 = V2.status1(bytes([0x9A, 40, 0]) + (245).to_bytes(2, "little") + bytes([0, 0, 0x09]))
+    assert (v2.temperature, v2.voltage, set(v2.errors)) == (40.0, pytest.approx(24.5), {"low_voltage",
+                                                                                        "over_temperature"})
+    v3 = V3.status1(bytes([0x9A, 41, 0, 0]) + (240).to_bytes(2, "little") + (0x1012).to_bytes(2, "little"))
+    assert v3.voltage == pytest.approx(24.0) and set(v3.errors) == {"over_current", "over_temperature", "stall"}
+    assert V2.multi_turn(bytes([0x92]) + (-36000).to_bytes(7, "little", signed=True)) == pytest.approx(-360.0)
+    assert V3.multi_turn(bytes([0x92, 0, 0, 0]) + (4500).to_bytes(4, "little", signed=True)) == pytest.approx(45.0)
+
+
+def test_generation_specific_commands():
+    assert V3.watchdog(200) == bytes([0xB3, 0, 0, 0]) + (200).to_bytes(4, "little")
+    with pytest.raises(ValueError):
+        V2.watchdog(200)
+    assert V2.simple(Cmd.CLEAR_ERRORS)[0] == 0x9B
+    with pytest.raises(ValueError):
+        V3.simple(Cmd.CLEAR_ERRORS)
+    assert V3.simple(Cmd.OFF) == bytes([0x80]) + bytes(7)
+
+
+@pytest.mark.parametrize("frame", [bytes(7), bytes([0x9A]) + bytes(7)])
+def test_wrong_replies_raise(frame):
+    with pytest.raises(FrameError):
+        V3.feedback(frame)

@@ -1,0 +1,93 @@
+"""gyems_driver as its own process, through a simulated slcan USB-CAN adapter on a pty."""
+
+import math
+import signal
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from agh_biped_control.gyems.emulator import Fault, MotorSet
+from agh_biped_control.gyems.slcan_adapter import SlcanAdapter
+from biped_msgs_py import topics
+from biped_msgs_py.convert import JointVector, to_joint_trajectory
+from biped_msgs_py.diagnostics import latest_value
+
+
+@pytest.fixture(params=["v3", "v2"])
+def adapter(request):
+    motors = MotorSet.with_ids([1, 2, 3, 4], request.param)
+    a = SlcanAdapter(motors)
+    yield motors, a, request.param
+    a.close()
+
+
+def _start(start_node, adapter, **extra):
+    motors, a, version = adapter
+    return start_node("agh_biped_control.nodes.gyems_driver", interface="slcan", channel=a.port, protocol=version,
+                      gear_ratio=9.0 if version == "v2" else 6.2, interface_options="sleep_after_open=0.05",
+                      rate=200.0, reply_timeout=0.02, **extra)
+
+
+class Probe:
+    def __init__(self, ros):
+        self.node = ros.node()
+        self.js, self.diag = [], []
+        self.node.create_subscription(JointState, topics.JOINT_STATES, self.js.append, 100)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.diag.append, 100)
+        self.cmd = self.node.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
+
+    def value(self, key, name="gyems_driver"):
+        return latest_value(self.diag, key, name)
+
+
+def test_effort_and_position_commands_watchdog_and_off_on_sigint(ros, adapter, start_node):
+    motors, _, _ = adapter
+    proc = _start(start_node, adapter, command_timeout=0.5)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and list(probe.js[-1].name) == ["l_hip", "l_knee", "r_hip", "r_knee"],
+                 what="joint states")
+    ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0)
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[2.6])))  # 1 A at 2.6 N m/A
+    ros.wait_for(lambda: motors.motors[1].mode == "torque", what="torque mode")
+    assert motors.motors[1].target == pytest.approx(1.0, abs=0.02)
+    ros.wait_for(lambda: abs(probe.js[-1].effort[0] - 2.6) < 0.1, what="effort in joint states")
+    t = time.monotonic()
+    while time.monotonic() - t < 1.0:
+        probe.cmd.publish(to_joint_trajectory(JointVector(("r_hip",), position=[0.5], velocity=[3.0])))
+        time.sleep(0.05)
+    ros.wait_for(lambda: abs(probe.js[-1].position[2] - 0.5) < 0.03, what="position loop")
+    # bad input: refused whole
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[math.inf])))
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip", "l_hip_pitch"), effort=[1.0, 1.0])))
+    ros.wait_for(lambda: probe.value("refused") == "2", what="refusals")
+    # silence: the watchdog switches the motors off
+    ros.wait_for(lambda: probe.value("watchdog_trips") == "1", what="watchdog")
+    assert all(m.mode == "off" for m in motors.motors.values())
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[1.0])))
+    ros.wait_for(lambda: motors.motors[1].mode == "torque", what="commands again")
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=20)
+    assert all(m.mode == "off" for m in motors.motors.values())
+
+
+def test_missing_motor_and_faults_are_surfaced(ros, adapter, start_node):
+    motors, _, version = adapter
+    del motors.motors[4]
+    _start(start_node, adapter, command_timeout=30.0)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and list(probe.js[-1].name) == ["l_hip", "l_knee", "r_hip"], what="3 motors")
+    ros.wait_for(lambda: any(st.name == "gyems_driver: r_knee" and st.message == "not answering"
+                             for a in probe.diag for st in a.status), what="missing motor reported")
+    assert "ids [4]" in probe.diag[-1].status[-1].message
+    for kind in ("no_reply", "wrong_id", "garbage", "slow", "truncated"):
+        motors.inject(Fault(kind, motor_id=1, count=2, delay=0.05))
+    motors.inject(Fault("error_bits", motor_id=2, flags=0x08))
+    ros.wait_for(lambda: not motors.faults, what="faults consumed")
+    ros.wait_for(lambda: int(probe.value("motor_timeouts") or 0) >= 6 and int(probe.value("stray_frames") or 0) >= 2
+                 and "over" in (latest_value(probe.diag, "errors", "gyems_driver: l_knee") or ""),
+                 what="faults on /diagnostics")
+    n = len(probe.js)
+    ros.wait_for(lambda: len(probe.js) > n + 20, what="still running")
