@@ -5,7 +5,9 @@ by the torque constant at the output, N m/A) -> 0xA1. Joint angle = direction * 
 ratio + offset; V2 frames carry motor-shaft angles and speeds (output x gear ratio), V3 frames
 output-shaft ones. V2 positions come from the single-turn encoder, unwrapped from a 0x92 multi-turn
 reading at start; V3 positions from 0x92 (0.01 deg) every cycle. Replies are matched by CAN id and
-command byte within a timeout; error frames and stray frames are skipped and counted.
+command byte within a timeout; frames still queued from earlier requests are drained before each
+request, so a late reply is never taken for the answer to a new one; error frames and stray frames
+are skipped and counted.
 """
 
 from __future__ import annotations
@@ -93,6 +95,8 @@ class GyemsChain:
         after being counted.
         """
         msg = self.can.Message(arbitration_id=self.proto.request_id(motor_id), data=data, is_extended_id=False)
+        while (stale := self.bus.recv(timeout=0.0)) is not None:  # late replies must not answer this request
+            self.stats["error_frames" if stale.is_error_frame else "stray_frames"] += 1
         try:
             self.bus.send(msg, timeout=SEND_TIMEOUT_S)
         except self.can.CanError:

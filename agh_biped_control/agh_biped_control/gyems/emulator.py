@@ -163,6 +163,7 @@ class MotorSet:
         self.rng = random.Random(self.seed)
         self.unplugged = False
         self.injected: dict[str, int] = dict.fromkeys(FAULT_KINDS, 0)
+        self.log: list[tuple[str, int]] = []  # (fault kind, motor id) in injection order
         self._last = time.monotonic()
 
     @classmethod
@@ -199,6 +200,7 @@ class MotorSet:
         if fault is None:
             return [(rid, reply, 0.0, False)]
         self.injected[fault.kind] += 1
+        self.log.append((fault.kind, motor_id))
         kind = fault.kind
         if kind == "no_reply":
             return []
@@ -250,15 +252,19 @@ class VirtualBusServer:
         self._thread.start()
 
     def _run(self) -> None:
+        pending: list[tuple[float, int, bytes, bool]] = []  # slow replies, sent when due
         while not self._stop.is_set():
-            msg = self.bus.recv(timeout=0.001)
+            wait = 0.001 if not pending else max(0.0, min(0.001, pending[0][0] - time.monotonic()))
+            msg = self.bus.recv(timeout=wait)
             now = time.monotonic()
             if msg is None:
                 self.motors.step(now)
-                continue
-            for rid, data, delay, error in self.motors.handle(msg.arbitration_id, msg.data, now):
-                if delay:
-                    time.sleep(delay)
+            else:
+                for rid, data, delay, error in self.motors.handle(msg.arbitration_id, msg.data, now):
+                    pending.append((now + delay, rid, data, error))
+                pending.sort(key=lambda p: p[0])
+            while pending and pending[0][0] <= time.monotonic():
+                _, rid, data, error = pending.pop(0)
                 self.bus.send(self.can.Message(arbitration_id=rid, data=data, is_extended_id=error,
                                                is_error_frame=error))
             if self.motors.unplugged:

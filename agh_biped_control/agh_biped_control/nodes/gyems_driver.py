@@ -160,11 +160,20 @@ class GyemsDriver(LifecycleNode):
         self._off()
 
     def _off(self) -> None:
-        if self.chain is not None:
-            try:
-                self.chain.off(self.present)
-            except Exception:  # noqa: BLE001 - best effort while failing safe
-                pass
+        """Motors off; a motor that does not confirm gets a second try and is reported."""
+        if self.chain is None:
+            return
+        try:
+            failed = self.chain.off(self.present)
+            failed = self.chain.off(failed) if failed else []
+        except Exception:  # noqa: BLE001 - best effort while failing safe
+            failed = list(self.present)
+        for joint in failed:
+            self.chain.state[joint].timeouts += 1
+            self.counts["motor_timeouts"] += 1
+        if failed:
+            self.fault = f"motor off not confirmed: {', '.join(failed)}"
+            self.get_logger().error(self.fault, throttle_duration_sec=1.0)
 
     def _close(self) -> None:
         if self.chain is not None:
