@@ -102,6 +102,9 @@ def test_send_errors_propagate_and_are_counted(setup):
         def send(self, msg, timeout=None):
             raise can.CanOperationError("no ACK")
 
+        def recv(self, timeout=None):
+            return None
+
     chain.bus = Refusing()
     with pytest.raises(can.CanError):
         chain.read("l_hip")
