@@ -226,6 +226,16 @@ class DynamixelDriver(LifecycleNode):
             self._guard(lambda: self.chain.set_torque(True, ids))
 
     def _cycle(self) -> None:
+        """One control cycle; an unexpected error stops the actuators and is reported, never fatal."""
+        try:
+            self._cycle_once()
+        except Exception as exc:  # noqa: BLE001 - a dead driver would leave the actuators as they are
+            self.fault = f"internal error: {exc!r}"
+            self.get_logger().error(f"{self.fault}: stopping the actuators", throttle_duration_sec=1.0)
+            self.active = False
+            self._torque_off()
+
+    def _cycle_once(self) -> None:
         if not self.active or self.chain is None:
             return
         now = self._now()
