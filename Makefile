@@ -12,7 +12,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export AMENT_PREFIX_PATH := $(AMENT):$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH),)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup demo test lint bench clean
+.PHONY: setup demo test lint bench bench-setup clean
 
 setup: $(STAMP)
 
@@ -42,8 +42,11 @@ test: setup
 lint: setup
 	$(VENV)/bin/ruff check .
 
-bench: setup
-	$(PY) benchmarks/sim_speed.py --quick
+bench-setup: setup
+	$(PY) -m pip install --quiet -r requirements-bench.txt
+
+bench: bench-setup
+	for b in sim_speed gait_ik bus_cycle fnac_vs_baselines; do $(PY) benchmarks/$$b.py --quick | tail -n 1; done
 
 clean:
 	rm -rf $(VENV) $(AMENT) out build install log

@@ -33,6 +33,8 @@ setup(
             "course_referee = bioloid_gait.nodes.course_referee:main",
             "dynamixel_driver = bioloid_gait.nodes.dynamixel_driver:main",
             "dxl_emulator = bioloid_gait.dynamixel.pty_bus:main",
+            "fnac_optimizer = bioloid_gait.nodes.fnac_optimizer:main",
+            "fnac_optimize = bioloid_gait.optimize:main",
         ],
     },
 )

@@ -147,7 +147,13 @@ class GaitGenerator:
         self.reset()
 
     def reset(self, walking: bool = True) -> None:
-        """Restart from the start pose at phase 0; walk (ramp in) after the stance blend if ``walking``."""
+        """Restart from the start pose at phase 0; walk (ramp in) after the stance blend if ``walking``.
+
+        Parameters set but still waiting for a cycle boundary take effect at once: the gait restarts
+        from standing, so nothing jumps.
+        """
+        if getattr(self, "_pending", None) is not None:
+            self.params = self._pending
         self.phase = 0.0
         self.amplitude = 0.0
         self.stance_blend = 0.0

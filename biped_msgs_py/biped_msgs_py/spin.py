@@ -22,9 +22,10 @@ WAKE_PERIOD_S = 0.1
 
 
 def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
-              executor: Executor | None = None) -> None:
+              executor_factory: Callable[[], Executor] | None = None) -> None:
     """Create the node from ``factory`` and spin it until SIGINT/SIGTERM, then destroy it cleanly.
 
+    ``executor_factory`` makes the executor after ``rclpy.init`` (default: single-threaded).
     A signal can invalidate the context while a callback is publishing; the resulting ``RCLError``
     is part of shutting down and is not re-raised. Any other error propagates after clean-up.
     """
@@ -37,7 +38,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     node = None
     try:
         node = factory()
-        executor = executor or SingleThreadedExecutor()
+        executor = executor_factory() if executor_factory else SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok():
             executor.spin_once(timeout_sec=WAKE_PERIOD_S)

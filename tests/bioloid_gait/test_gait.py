@@ -127,3 +127,11 @@ def test_velocity_override_is_clipped_and_turns_the_hips():
     assert out.left.yaw == pytest.approx(-g.max_yaw) and out.right.yaw == pytest.approx(g.max_yaw)
     g.set_velocity(None)
     assert g.step(0.01).stride_length == GaitParams().stride_length
+
+
+def test_parameters_set_while_walking_survive_a_reset():
+    g = walking(GaitParams())
+    new = replace(GaitParams(), stride_length=0.025)
+    g.set_params(new)
+    g.reset()  # e.g. the referee starting a trial right after the optimiser set the parameters
+    assert g.params == new and g.current_params() == new

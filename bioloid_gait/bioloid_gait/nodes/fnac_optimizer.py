@@ -1,0 +1,163 @@
+"""Node ``fnac_optimizer``: FNAC over the ROS graph, trial by trial, with the trial log on disk.
+
+For each trial it sets the nine gait parameters on ``gait_generator`` through its parameter service,
+starts a trial on ``course_referee`` (``~/start_trial``), waits for ``/trial_result``, and updates the
+policy (the loop of :mod:`bioloid_gait.optimize`, in a worker thread so the executor keeps serving the
+service responses and results). Publishes ``/fnac/policy`` (std_msgs/Float64MultiArray: the nine
+means then the nine standard deviations, SI units), ``/fnac/best`` (the best nine parameters then the
+travel time in s) and ``/fnac/progress`` (std_msgs/String, one JSON object per trial). At the end it
+writes the best parameters as a ``gait_generator`` YAML. A restart with the same ``log_path`` resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import yaml
+from diagnostic_msgs.msg import DiagnosticStatus
+from rcl_interfaces.srv import SetParameters
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from bioloid_gait.course import TrialResult
+from bioloid_gait.gait import GaitParams
+from bioloid_gait.optimize import FnacLoop, best_yaml
+from biped_msgs_py import topics
+from biped_msgs_py.diagnostics import values_of
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.resources import resolve_path
+from biped_msgs_py.spin import spin_node
+
+
+class FnacOptimizer(Node):
+    """Runs :class:`~bioloid_gait.optimize.FnacLoop` with trials on the graph."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("fnac_optimizer", **kwargs)
+        p = declare_parameters(self, [
+            Param("trials", 200, "Trials in all (a resumed log counts)", 1, 100000, read_only=True),
+            Param("log_path", "fnac_trials.jsonl", "Trial log (JSON lines); an existing one is resumed",
+                  read_only=True),
+            Param("output_yaml", "", "Best parameters as YAML (default: best.yaml next to the log)", read_only=True),
+            Param("start", "package://bioloid_gait/config/hand_tuned.yaml",
+                  "gait_generator YAML the initial policy is centred on ('' = centre of the box)", read_only=True),
+            Param("warm_trials", 20, "Initial exploration trials before the first update", 1, 10000, read_only=True),
+            Param("seed", 0, "Seed of the sampling", 0, 2**31 - 1, read_only=True),
+            Param("trial_timeout", 300.0, "Longest wait for one trial result (wall s)", 1.0, 36000.0),
+            Param("exit_when_done", False, "Exit after the last trial", read_only=True),
+            Param("gait_node", "/gait_generator", "Node whose gait parameters are set", read_only=True),
+            Param("referee_node", "/course_referee", "Node that runs the trials", read_only=True),
+        ])
+        self.p = p
+        group = ReentrantCallbackGroup()
+        self.set_params = self.create_client(SetParameters, f"{p['gait_node']}/set_parameters", callback_group=group)
+        self.start_trial = self.create_client(Trigger, f"{p['referee_node']}/start_trial", callback_group=group)
+        self.create_subscription(DiagnosticStatus, topics.TRIAL_RESULT, self._on_result, topics.STATE_QOS,
+                                 callback_group=group)
+        self.pub_policy = self.create_publisher(Float64MultiArray, "/fnac/policy", topics.STATE_QOS)
+        self.pub_best = self.create_publisher(Float64MultiArray, "/fnac/best", topics.STATE_QOS)
+        self.pub_progress = self.create_publisher(String, "/fnac/progress", topics.STATE_QOS)
+        self._result: DiagnosticStatus | None = None
+        self._result_ready = threading.Event()
+        start = None
+        if p["start"]:
+            doc = yaml.safe_load(resolve_path(p["start"]).read_text())
+            start = GaitParams(**doc["gait_generator"]["ros__parameters"])
+        self.log_path = Path(p["log_path"])
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self.loop = FnacLoop(self.evaluate, self.log_path, start=start, warm_trials=p["warm_trials"], seed=p["seed"])
+        self._stop = threading.Event()
+        self.worker = threading.Thread(target=self._work, daemon=True)
+        self.worker.start()
+
+    def _wait(self, future, what: str) -> object:
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        if not done.wait(self.p["trial_timeout"]) or future.result() is None:
+            raise TimeoutError(f"no answer from {what}")
+        return future.result()
+
+    def evaluate(self, params: GaitParams, n: int) -> TrialResult:
+        """Set the parameters, run one trial on the graph, return its result."""
+        for client in (self.set_params, self.start_trial):
+            if not client.wait_for_service(timeout_sec=30.0):
+                raise TimeoutError(f"service {client.srv_name} not available")
+        req = SetParameters.Request(parameters=[Parameter(k, value=float(v)).to_parameter_msg()
+                                                for k, v in asdict(params).items()])
+        results = self._wait(self.set_params.call_async(req), self.set_params.srv_name).results
+        refused = [r.reason for r in results if not r.successful]
+        if refused:
+            raise RuntimeError(f"gait_generator refused the parameters: {refused}")
+        self._result_ready.clear()
+        deadline = time.monotonic() + 30.0
+        while True:  # the referee refuses while its own clients are still discovering the reset services
+            resp = self._wait(self.start_trial.call_async(Trigger.Request()), self.start_trial.srv_name)
+            if resp.success:
+                break
+            if time.monotonic() > deadline or self._stop.is_set():
+                raise RuntimeError(f"trial not started: {resp.message}")
+            time.sleep(0.2)
+        if not self._result_ready.wait(self.p["trial_timeout"]):
+            raise TimeoutError("no /trial_result")
+        v = values_of(self._result)
+        flag = {k: v[k] == "True" for k in ("completed", "fell", "left_lane", "timed_out")}
+        return TrialResult(float(v["travel_time_s"]), distance_m=float(v["distance_m"]), **flag)
+
+    def _on_result(self, msg: DiagnosticStatus) -> None:
+        self._result = msg
+        self._result_ready.set()
+
+    def _work(self) -> None:
+        try:
+            while len(self.loop.records) < self.p["trials"] and not self._stop.is_set():
+                r = self.loop.step()
+                self._publish(r)
+        except Exception as exc:  # noqa: BLE001 - reported; the log keeps every finished trial
+            self.get_logger().error(f"FNAC stopped: {exc!r} (restart with the same log_path to resume)")
+            if self.p["exit_when_done"]:
+                self.context.try_shutdown()
+            return
+        best = self.loop.best
+        out = Path(self.p["output_yaml"]) if self.p["output_yaml"] else self.log_path.with_name("best.yaml")
+        if best is not None:
+            out.write_text(best_yaml(GaitParams(**best["params"]), best["travel_time_s"]))
+            self.get_logger().info(f"done: best {best['travel_time_s']:.3f} s -> {out}")
+        if self.p["exit_when_done"]:
+            self.context.try_shutdown()
+
+    def _publish(self, r: dict) -> None:
+        self.pub_policy.publish(Float64MultiArray(data=[*r["policy_mean"], *r["policy_std"]]))
+        best = self.loop.best
+        if best is not None:
+            self.pub_best.publish(Float64MultiArray(data=[*best["p"], best["travel_time_s"]]))
+        progress = {k: r[k] for k in ("trial", "travel_time_s", "completed", "fell", "left_lane", "reward",
+                                      "objective", "updated")}
+        progress["best_travel_time_s"] = best["travel_time_s"] if best else None
+        self.pub_progress.publish(String(data=json.dumps(progress)))
+        self.get_logger().info(f"trial {r['trial'] + 1}/{self.p['trials']}: "
+                               + (f"{r['travel_time_s']:.2f} s" if r["completed"] else "failed")
+                               + (f", best {best['travel_time_s']:.2f} s" if best else ""))
+
+    def destroy_node(self) -> None:
+        """Stop after the trial in flight (it is lost; every finished one is in the log)."""
+        self._stop.set()
+        self._result_ready.set()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    from rclpy.executors import MultiThreadedExecutor
+
+    spin_node(FnacOptimizer, args, lambda: MultiThreadedExecutor(num_threads=2))
+
+
+if __name__ == "__main__":
+    main()
