@@ -111,3 +111,12 @@ def test_command_line_writes_a_usable_yaml(tmp_path):
     if any(r["completed"] for r in records):
         doc = yaml.safe_load(best.read_text())
         GaitParams(**doc["gait_generator"]["ros__parameters"])  # valid, inside the box
+
+
+def test_progress_before_any_completed_trial(tmp_path):
+    def always_falls(params, n):
+        return TrialResult(2.0, False, True, False, False, 0.1)
+
+    lines = []
+    FnacLoop(always_falls, tmp_path / "t.jsonl", warm_trials=2, batch=2).run(3, progress=lines.append)
+    assert len(lines) == 3 and "nothing completed yet" in lines[-1]
