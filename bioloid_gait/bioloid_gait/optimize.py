@@ -141,7 +141,7 @@ class FnacLoop:
                 done = [x["travel_time_s"] for x in self.records[-20:] if x["completed"]]
                 progress(f"trial {r['trial'] + 1}/{trials}: "
                          + (f"{r['travel_time_s']:.2f} s" if r["completed"] else "failed")
-                         + (f" | best {best['travel_time_s']:.2f} s" if best is not None else " | nothing completed yet")
+                         + (f" | best {best['travel_time_s']:.2f} s" if best else " | nothing completed yet")
                          + (f" | mean of last 20 completed {np.mean(done):.2f} s" if done else "")
                          + (" | policy updated" if r["updated"] else ""))
         return self.records
