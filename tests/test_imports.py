@@ -23,6 +23,7 @@ ALLOWED = {
     "biped_msgs_py.run_graph": set(),
     "biped_msgs_py.diagnostics": set(),
     "biped_msgs_py.watchdog": set(),
+    "biped_msgs_py.driver_node": {"rclpy"},
     "biped_sim_bridge.actuators": set(),
     "biped_sim_bridge.urdf_gen": set(),
     "biped_sim_bridge.world": {"pybullet"},
@@ -57,7 +58,7 @@ ALLOWED = {
     "agh_biped_control.gyems.chain": set(),  # python-can only when a chain is built
     "agh_biped_control.gyems.emulator": set(),
     "agh_biped_control.gyems.slcan_adapter": set(),
-    "agh_biped_control.nodes.gyems_driver": {"rclpy"},
+    "agh_biped_control.nodes.gyems_driver": {"rclpy", "can"},
     "agh_biped_control": set(),
     # drivers never import pybullet, osqp or mcap: checked by the tables above
 }

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import time
 
+import can
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -23,14 +23,17 @@ from agh_biped_control.gyems.chain import GyemsChain, MotorConfig
 from agh_biped_control.gyems.protocol import FrameError
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory, to_joint_state
+from biped_msgs_py.driver_node import DriverNode
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import AGH
 from biped_msgs_py.spin import spin_node
 from biped_msgs_py.watchdog import CommandWatchdog
 
 
-class GyemsDriver(LifecycleNode):
+class GyemsDriver(DriverNode):
     """Wires :class:`~agh_biped_control.gyems.chain.GyemsChain` to ROS, failing safe."""
+
+    BUS_ERRORS = (can.CanError, OSError)
 
     def __init__(self, bus_factory=None, **kwargs) -> None:
         super().__init__("gyems_driver", **kwargs)
@@ -71,93 +74,47 @@ class GyemsDriver(LifecycleNode):
         self.present: list[str] = []
         self.commands: dict[str, tuple[str, float, float]] = {}
         self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0, "motor_timeouts": 0}
-        self.fault = ""
-        self.active = False
         self._rr = 0
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
         self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
-        self.create_timer(1.0 / p["rate"], self._cycle)
+        self.create_timer(1.0 / p["rate"], self.tick)
         self.create_timer(1.0, self._diagnostics)
-        if p["autostart"]:
-            self.trigger_configure()
-            self.trigger_activate()
+        self.autostart(p["autostart"])
 
     def _open_bus(self):
-        import can
-
         options = {k.strip(): yaml.safe_load(v) for k, v in
                    (item.split("=", 1) for item in self.p["interface_options"].split(",") if "=" in item)}
         return can.Bus(interface=self.p["interface"], channel=self.p["channel"], bitrate=self.p["bitrate"], **options)
 
-    # --- lifecycle -------------------------------------------------------------------------------
-    def on_configure(self, state: State) -> TransitionCallbackReturn:
-        """Open the interface and read every motor's status; missing ones are reported and left out."""
-        try:
-            bus = self.bus_factory()
-        except Exception as exc:  # noqa: BLE001 - python-can raises many kinds; all mean "no bus"
-            self.fault = f"cannot open {self.p['interface']}:{self.p['channel']}: {exc}"
-            self.get_logger().error(self.fault)
-            return TransitionCallbackReturn.FAILURE
-        self.chain = GyemsChain(bus, self.p["protocol"], self.configs, timeout=self.p["reply_timeout"])
+    # --- driver hooks (DriverNode wires them to the lifecycle and fails safe) -------------------
+    def open_device(self) -> None:
+        """Open the interface and read every motor's status; missing ones are reported by id and left out."""
+        self.chain = GyemsChain(self.bus_factory(), self.p["protocol"], self.configs, timeout=self.p["reply_timeout"])
         missing = self.chain.probe()
         self.present = [c.joint for c in self.configs if c.joint not in missing]
         if missing:
             ids = [c.motor_id for c in self.configs if c.joint in missing]
             self.fault = f"motors not answering: ids {ids} ({', '.join(missing)})"
             self.get_logger().error(self.fault)
-        return TransitionCallbackReturn.SUCCESS
 
-    def on_activate(self, state: State) -> TransitionCallbackReturn:
+    def start_device(self) -> None:
         """Read absolute angles; arm the V3 motor watchdog at twice the command timeout."""
-        if not self._guard(lambda: self.chain.start(self.present, round(2000 * self.p["command_timeout"]))):
-            return TransitionCallbackReturn.FAILURE
+        self.chain.start(self.present, round(2000 * self.p["command_timeout"]))
         self.watchdog.reset()
-        self.active = True
-        return super().on_activate(state)
 
-    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
-        """Motors off."""
-        self.active = False
+    def stop_actuators(self) -> None:
+        """Motors off (see :meth:`_off`)."""
         self._off()
-        return super().on_deactivate(state)
 
-    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
-        """Close the bus."""
-        self._close()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
-        """Motors off, close the bus."""
-        self.active = False
-        self._off()
-        self._close()
-        return TransitionCallbackReturn.SUCCESS
-
-    def destroy_node(self) -> None:
-        """Motors off and close the bus (SIGINT/SIGTERM end here), then destroy the node."""
-        self.active = False
-        self._off()
-        self._close()
-        super().destroy_node()
-
-    # --- helpers ---------------------------------------------------------------------------------
-    def _guard(self, action) -> bool:
-        """Run a bus action; a bus that fails (adapter gone, nothing acknowledging) stops the motors."""
-        if self.chain is None:
-            return False
-        try:
-            action()
-            return True
-        except (self.chain.can.CanError, OSError) as exc:
-            self._bus_failed(exc)
-            return False
-
-    def _bus_failed(self, exc: Exception) -> None:
-        self.fault = f"bus error: {exc}"
-        self.get_logger().error(self.fault, throttle_duration_sec=1.0)
-        self.active = False
-        self._off()
+    def close_device(self) -> None:
+        """Shut the bus down."""
+        if self.chain is not None:
+            try:
+                self.chain.bus.shutdown()
+            except Exception:  # noqa: BLE001
+                pass
+            self.chain = None
 
     def _off(self) -> None:
         """Motors off; a motor that does not confirm gets a second try and is reported."""
@@ -174,14 +131,6 @@ class GyemsDriver(LifecycleNode):
         if failed:
             self.fault = f"motor off not confirmed: {', '.join(failed)}"
             self.get_logger().error(self.fault, throttle_duration_sec=1.0)
-
-    def _close(self) -> None:
-        if self.chain is not None:
-            try:
-                self.chain.bus.shutdown()
-            except Exception:  # noqa: BLE001
-                pass
-            self.chain = None
 
     # --- ROS callbacks ---------------------------------------------------------------------------
     def _on_command(self, msg: JointTrajectory) -> None:
@@ -206,18 +155,9 @@ class GyemsDriver(LifecycleNode):
                 self.commands[name] = ("position", float(cmd.position[i]), speed)
         self.watchdog.feed(time.monotonic())
 
-    def _cycle(self) -> None:
-        """One control cycle; an unexpected error stops the actuators and is reported, never fatal."""
-        try:
-            self._cycle_once()
-        except Exception as exc:  # noqa: BLE001 - a dead driver would leave the actuators as they are
-            self.fault = f"internal error: {exc!r}"
-            self.get_logger().error(f"{self.fault}: stopping the actuators", throttle_duration_sec=1.0)
-            self.active = False
-            self._off()
-
-    def _cycle_once(self) -> None:
-        if not self.active or self.chain is None:
+    def cycle(self) -> None:
+        """Watchdog, each motor's command (or a read), one status read, /joint_states."""
+        if self.chain is None:
             return
         if self.watchdog.check(time.monotonic()):
             self.counts["watchdog_trips"] += 1
@@ -236,8 +176,8 @@ class GyemsDriver(LifecycleNode):
             except (TimeoutError, FrameError):
                 self.chain.state[joint].timeouts += 1
                 self.counts["motor_timeouts"] += 1
-            except (self.chain.can.CanError, OSError) as exc:
-                self._bus_failed(exc)
+            except self.BUS_ERRORS as exc:
+                self.bus_failed(exc)
                 return
         if self.present:
             joint = self.present[self._rr % len(self.present)]
@@ -246,8 +186,8 @@ class GyemsDriver(LifecycleNode):
                 self.chain.read_status(joint)
             except (TimeoutError, FrameError):
                 self.chain.state[joint].timeouts += 1
-            except (self.chain.can.CanError, OSError) as exc:
-                self._bus_failed(exc)
+            except self.BUS_ERRORS as exc:
+                self.bus_failed(exc)
                 return
         self.counts["cycles"] += 1
         st = self.chain.state
@@ -270,8 +210,7 @@ class GyemsDriver(LifecycleNode):
                  "voltage_v": s.status.voltage if s and s.status else float("nan"), "errors": ",".join(errors),
                  "timeouts": s.timeouts if s else 0}, hardware_id=f"x8pro/{c.motor_id}"))
         bus = dict(self.chain.stats) if self.chain else {}
-        level = diagnostics.ERROR if self.fault.startswith(("bus error", "cannot open")) or self.chain is None else \
-            diagnostics.WARN if self.fault or self.counts["refused"] or self.watchdog.tripped else diagnostics.OK
+        level = self.driver_level(self.chain is not None, bool(self.counts["refused"] or self.watchdog.tripped))
         statuses.append(diagnostics.status("gyems_driver", level, self.fault or "ok",
                                            {**self.counts, **bus, "active": self.active,
                                             "watchdog_tripped": self.watchdog.tripped},

@@ -17,7 +17,6 @@ from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
@@ -27,6 +26,7 @@ from bioloid_gait.dynamixel.chain import DynamixelChain, ServoMap, ServoState
 from bioloid_gait.dynamixel.transport import SerialTransport, TransportError
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory, to_joint_state
+from biped_msgs_py.driver_node import DriverNode
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import BIOLOID
 from biped_msgs_py.spin import spin_node
@@ -37,8 +37,10 @@ _DEFAULT = ServoMap(BIOLOID.joint_names, (8, 10, 12, 14, 16, 18, 7, 9, 11, 13, 1
 SHUTDOWN_ERRORS = {"overload", "overheating"}
 
 
-class DynamixelDriver(LifecycleNode):
+class DynamixelDriver(DriverNode):
     """Wires :class:`~bioloid_gait.dynamixel.chain.DynamixelChain` to ROS, failing safe."""
+
+    BUS_ERRORS = (TransportError,)
 
     def __init__(self, transport_factory=None, **kwargs) -> None:
         super().__init__("dynamixel_driver", **kwargs)
@@ -71,19 +73,15 @@ class DynamixelDriver(LifecycleNode):
         self.health: dict[str, dict] = {n: {"timeouts": 0, "errors": (), "error_counts": Counter()}
                                         for n in self.servo_map.joint_names}
         self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0}
-        self.fault = ""
-        self.active = False
         self._health_rr = 0
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
         self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
         self.create_service(Trigger, "~/recover", self._on_recover)
-        self.create_timer(1.0 / p["rate"], self._cycle)
+        self.create_timer(1.0 / p["rate"], self.tick)
         self.create_timer(1.0, self._diagnostics)
         self.add_on_set_parameters_callback(self._on_set)
-        if p["autostart"]:
-            self.trigger_configure()
-            self.trigger_activate()
+        self.autostart(p["autostart"])
 
     def _on_set(self, changes) -> SetParametersResult:
         for c in changes:
@@ -91,16 +89,10 @@ class DynamixelDriver(LifecycleNode):
                 self.watchdog.timeout = float(c.value)
         return SetParametersResult(successful=True)
 
-    # --- lifecycle -------------------------------------------------------------------------------
-    def on_configure(self, state: State) -> TransitionCallbackReturn:
-        """Open the port and ping every servo; missing ones are reported and left out."""
-        try:
-            transport = self.transport_factory()
-        except TransportError as exc:
-            self.fault = str(exc)
-            self.get_logger().error(f"configure failed: {exc}")
-            return TransitionCallbackReturn.FAILURE
-        bus = DynamixelBus(transport, timeout=self.p["read_timeout"],
+    # --- driver hooks (DriverNode wires them to the lifecycle and fails safe) -------------------
+    def open_device(self) -> None:
+        """Open the port and ping every servo; missing ones are reported by id and left out."""
+        bus = DynamixelBus(self.transport_factory(), timeout=self.p["read_timeout"],
                            status_return_level=self.p["status_return_level"])
         self.chain = DynamixelChain(bus, self.servo_map)
         missing = set(self.chain.probe())
@@ -110,70 +102,24 @@ class DynamixelDriver(LifecycleNode):
             self.fault = f"servos not answering: {sorted(missing)}"
             self.get_logger().error(self.fault)
         self.get_logger().info(f"{len(self.present)} of {len(self.servo_map.ids)} servos on {self.p['port']}")
-        return TransitionCallbackReturn.SUCCESS
 
-    def on_activate(self, state: State) -> TransitionCallbackReturn:
+    def start_device(self) -> None:
         """Goals = present positions, then torque on."""
-        if not self._guard(self._read_all) or not self._guard(lambda: self.chain.hold_present(self.states)):
-            return TransitionCallbackReturn.FAILURE
-        ids = [self.servo_map.ids[self.chain.index[n]] for n in self.present]
-        if not self._guard(lambda: self.chain.set_torque(True, ids)):
-            return TransitionCallbackReturn.FAILURE
+        self._read_all()
+        self.chain.hold_present(self.states)
+        self.chain.set_torque(True, [self.servo_map.ids[self.chain.index[n]] for n in self.present])
         self.watchdog.reset()
-        self.active = True
-        return super().on_activate(state)
 
-    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
-        """Torque off."""
-        self.active = False
-        self._torque_off()
-        return super().on_deactivate(state)
-
-    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
-        """Close the port."""
-        self._close()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
-        """Torque off, close the port."""
-        self.active = False
-        self._torque_off()
-        self._close()
-        return TransitionCallbackReturn.SUCCESS
-
-    def destroy_node(self) -> None:
-        """Torque off and close the port (SIGINT/SIGTERM end here), then destroy the node."""
-        self.active = False
-        self._torque_off()
-        self._close()
-        super().destroy_node()
-
-    # --- helpers ---------------------------------------------------------------------------------
-    def _guard(self, action) -> bool:
-        """Run a bus action; a lost port is a fault that stops commanding and turns torque off."""
-        if self.chain is None:
-            return False
-        try:
-            action()
-            return True
-        except TransportError as exc:
-            self._port_lost(exc)
-            return False
-
-    def _port_lost(self, exc: Exception) -> None:
-        self.fault = f"port lost: {exc}"
-        self.get_logger().error(self.fault, throttle_duration_sec=1.0)
-        self.active = False
-        self._torque_off()
-
-    def _torque_off(self) -> None:
+    def stop_actuators(self) -> None:
+        """Torque off on every servo (one SYNC_WRITE); best effort."""
         if self.chain is not None:
             try:
                 self.chain.set_torque(False)
             except (TransportError, OSError):
                 pass
 
-    def _close(self) -> None:
+    def close_device(self) -> None:
+        """Close the port."""
         if self.chain is not None:
             self.chain.bus.transport.close()
             self.chain = None
@@ -223,35 +169,26 @@ class DynamixelDriver(LifecycleNode):
                 self.pending[name] = (float(q), float(v))
         if self.watchdog.feed(self._now()) and self.p["watchdog_action"] == "torque_off" and self.active:
             ids = [self.servo_map.ids[self.chain.index[n]] for n in self.present]
-            self._guard(lambda: self.chain.set_torque(True, ids))
+            self.guard(lambda: self.chain.set_torque(True, ids))
 
-    def _cycle(self) -> None:
-        """One control cycle; an unexpected error stops the actuators and is reported, never fatal."""
-        try:
-            self._cycle_once()
-        except Exception as exc:  # noqa: BLE001 - a dead driver would leave the actuators as they are
-            self.fault = f"internal error: {exc!r}"
-            self.get_logger().error(f"{self.fault}: stopping the actuators", throttle_duration_sec=1.0)
-            self.active = False
-            self._torque_off()
-
-    def _cycle_once(self) -> None:
-        if not self.active or self.chain is None:
+    def cycle(self) -> None:
+        """Watchdog, one SYNC_WRITE when a command is pending, the READs, one health READ, /joint_states."""
+        if self.chain is None:
             return
         now = self._now()
         if self.watchdog.check(now):
             self.counts["watchdog_trips"] += 1
             self.pending.clear()
             if self.p["watchdog_action"] == "torque_off":
-                self._guard(self._torque_off_strict)
+                self.guard(lambda: self.chain.set_torque(False))
             else:
-                self._guard(lambda: self.chain.hold_present(self.states))
+                self.guard(lambda: self.chain.hold_present(self.states))
             self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: {self.p['watchdog_action']}")
         if self.pending:
             goals, self.pending = self.pending, {}
-            if not self._guard(lambda: self.chain.write_goals(goals)):
+            if not self.guard(lambda: self.chain.write_goals(goals)):
                 return
-        if not self._guard(self._read_all):
+        if not self.guard(self._read_all):
             return
         if self.present:
             name = self.present[self._health_rr % len(self.present)]
@@ -263,16 +200,13 @@ class DynamixelDriver(LifecycleNode):
             except (TimeoutError, DxlError):
                 self.health[name]["timeouts"] += 1
             except TransportError as exc:
-                self._port_lost(exc)
+                self.bus_failed(exc)
                 return
         self.counts["cycles"] += 1
         names = [n for n in self.present if n in self.states]
         vec = JointVector(tuple(names), [self.states[n].position for n in names],
                           [self.states[n].velocity for n in names], [self.states[n].effort for n in names])
         self.pub_js.publish(to_joint_state(vec, self.get_clock().now().to_msg()))
-
-    def _torque_off_strict(self) -> None:
-        self.chain.set_torque(False)
 
     def _on_recover(self, _req, resp: Trigger.Response) -> Trigger.Response:
         if self.chain is None:
@@ -281,7 +215,7 @@ class DynamixelDriver(LifecycleNode):
         done = []
         for name in self.present:
             if self.health[name].get("shutdown") or SHUTDOWN_ERRORS & set(self.health[name]["errors"]):
-                if self._guard(lambda n=name: self.chain.recover(n)):
+                if self.guard(lambda n=name: self.chain.recover(n)):
                     self.health[name]["shutdown"] = False
                     done.append(name)
         resp.success, resp.message = True, f"torque limit restored on {done or 'no servo (none shut down)'}"
@@ -305,8 +239,7 @@ class DynamixelDriver(LifecycleNode):
                  "timeouts": h["timeouts"], "last_error": h.get("last_error", "")},
                 hardware_id=f"ax12a/{i}"))
         bus = self.chain.bus.stats.as_dict(self.chain.bus.parser) if self.chain else {}
-        level = diagnostics.ERROR if self.fault.startswith("port lost") or self.chain is None else \
-            diagnostics.WARN if self.fault or self.counts["refused"] or self.watchdog.tripped else diagnostics.OK
+        level = self.driver_level(self.chain is not None, bool(self.counts["refused"] or self.watchdog.tripped))
         statuses.append(diagnostics.status("dynamixel_driver", level, self.fault or "ok",
                                            {**self.counts, **bus, "active": self.active,
                                             "watchdog_tripped": self.watchdog.tripped}, hardware_id=self.p["port"]))

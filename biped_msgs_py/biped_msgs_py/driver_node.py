@@ -1,0 +1,140 @@
+"""Lifecycle scaffolding every actuator driver shares, so that each fails safe the same way.
+
+A driver subclasses :class:`DriverNode` and fills in five hooks: ``open_device`` (configure: open the
+port, find the devices), ``start_device`` (activate), ``stop_actuators`` (torque / motors off, best
+effort, never raises), ``close_device`` and ``cycle`` (one control cycle). The base class wires them
+to the lifecycle transitions, ``autostart``, SIGINT/SIGTERM (through ``destroy_node``) and the cycle
+timer, and turns every failure into stopped actuators and a reported fault:
+
+- a bus error (``BUS_ERRORS``: port unplugged, nothing acknowledging) from any guarded action;
+- any other exception escaping a cycle (a dead driver would leave the actuators as they are).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
+
+from biped_msgs_py import diagnostics
+
+__all__ = ["DriverNode"]
+
+
+class DriverNode(LifecycleNode):
+    """A lifecycle node that drives actuators and fails safe."""
+
+    BUS_ERRORS: tuple[type[BaseException], ...] = (OSError,)
+    """Exceptions that mean the bus or port is gone."""
+
+    SEVERE = ("port lost", "cannot open", "internal error")
+    """Faults that leave the driver unable to command anything."""
+
+    def __init__(self, name: str, **kwargs) -> None:
+        super().__init__(name, **kwargs)
+        self.fault = ""
+        self.active = False
+
+    # --- hooks ---------------------------------------------------------------------------------
+    def open_device(self) -> None:
+        """Open the port and find the devices; raise to fail the configure transition."""
+        raise NotImplementedError
+
+    def start_device(self) -> None:
+        """Prepare the devices for commands (activate)."""
+
+    def stop_actuators(self) -> None:
+        """Torque or motors off; best effort, must not raise."""
+        raise NotImplementedError
+
+    def close_device(self) -> None:
+        """Release the port; safe to call twice."""
+        raise NotImplementedError
+
+    def cycle(self) -> None:
+        """One control cycle (only called while active)."""
+        raise NotImplementedError
+
+    # --- lifecycle -------------------------------------------------------------------------------
+    def autostart(self, enabled: bool) -> None:
+        """Configure and activate now when ``enabled`` (this machine has no lifecycle CLI)."""
+        if enabled:
+            self.trigger_configure()
+            self.trigger_activate()
+
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Open the device (``open_device``)."""
+        try:
+            self.open_device()
+        except Exception as exc:  # noqa: BLE001 - every way of failing to open means "not configured"
+            self.fault = f"cannot open the device: {exc}"
+            self.get_logger().error(self.fault)
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Start the device; commands are taken from now on."""
+        if not self.guard(self.start_device):
+            return TransitionCallbackReturn.FAILURE
+        self.active = True
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Actuators off."""
+        self.active = False
+        self.stop_actuators()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Close the device."""
+        self.close_device()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Actuators off, close the device."""
+        self.active = False
+        self.stop_actuators()
+        self.close_device()
+        return TransitionCallbackReturn.SUCCESS
+
+    def destroy_node(self) -> None:
+        """Actuators off and the device closed (SIGINT/SIGTERM end here), then destroy the node."""
+        self.active = False
+        self.stop_actuators()
+        self.close_device()
+        super().destroy_node()
+
+    # --- failing safe ----------------------------------------------------------------------------
+    def guard(self, action: Callable[[], object]) -> bool:
+        """Run a bus action; a bus error stops the actuators, is reported, and returns ``False``."""
+        try:
+            action()
+            return True
+        except self.BUS_ERRORS as exc:
+            self.bus_failed(exc)
+            return False
+
+    def bus_failed(self, exc: BaseException) -> None:
+        """The bus or port is gone: stop commanding, actuators off, report."""
+        self.fault = f"port lost: {exc}"
+        self.get_logger().error(self.fault, throttle_duration_sec=1.0)
+        self.active = False
+        self.stop_actuators()
+
+    def tick(self) -> None:
+        """Timer callback: one cycle; an unexpected error stops the actuators and is reported."""
+        if not self.active:
+            return
+        try:
+            self.cycle()
+        except Exception as exc:  # noqa: BLE001 - reported, never fatal
+            self.fault = f"internal error: {exc!r}"
+            self.get_logger().error(f"{self.fault}: stopping the actuators", throttle_duration_sec=1.0)
+            self.active = False
+            self.stop_actuators()
+
+    def driver_level(self, connected: bool, warn: bool) -> bytes:
+        """Diagnostic level of the driver as a whole: ERROR when it cannot command, WARN on a fault or ``warn``."""
+        if not connected or self.fault.startswith(self.SEVERE):
+            return diagnostics.ERROR
+        return diagnostics.WARN if self.fault or warn else diagnostics.OK
