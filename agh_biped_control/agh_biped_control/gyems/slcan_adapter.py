@@ -13,29 +13,22 @@ from __future__ import annotations
 import argparse
 import os
 import select
-import signal
-import threading
 import time
-import tty
 
 from agh_biped_control.gyems.emulator import MotorSet
+from biped_msgs_py.pty_device import PtyDevice, parse_ids, serve_until_signal
 
 __all__ = ["SlcanAdapter", "main"]
 
 
-class SlcanAdapter:
+class SlcanAdapter(PtyDevice):
     """Serves ``motors`` behind an slcan adapter on a pty; :attr:`port` is the path to open."""
 
     def __init__(self, motors: MotorSet) -> None:
+        super().__init__("slcan-pty")
         self.motors = motors
-        self.master, self._slave = os.openpty()
-        tty.setraw(self.master)
-        tty.setraw(self._slave)
-        self.port = os.ttyname(self._slave)
         self.open = False
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="slcan-pty", daemon=True)
-        self._thread.start()
+        self.start()
 
     def _answer(self, line: str) -> bytes:
         if not line:
@@ -69,9 +62,10 @@ class SlcanAdapter:
             return out
         return b"\a"
 
-    def _run(self) -> None:
+    def serve(self) -> None:
+        """Answer slcan lines; frames go to the motors."""
         buf = b""
-        while not self._stop.is_set():
+        while not self.stopped:
             try:
                 ready, _, _ = select.select([self.master], [], [], 0.002)
             except (OSError, ValueError):
@@ -95,21 +89,6 @@ class SlcanAdapter:
                     except OSError:
                         return
 
-    def unplug(self) -> None:
-        """Close the adapter's side, as when the USB cable is pulled."""
-        for fd in (self.master, self._slave):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-
-    def close(self) -> None:
-        """Stop serving; safe to call twice."""
-        self._stop.set()
-        if self._thread.is_alive() and threading.current_thread() is not self._thread:
-            self._thread.join(timeout=2.0)
-        self.unplug()
-
 
 def main(args: list[str] | None = None) -> None:
     """Serve simulated X8 Pro motors behind an slcan adapter on a pty until SIGINT/SIGTERM."""
@@ -120,23 +99,10 @@ def main(args: list[str] | None = None) -> None:
     parser.add_argument("--fault-rate", type=float, default=0.0, help="probability of a random fault per reply")
     parser.add_argument("--seed", type=int, default=0)
     ns = parser.parse_args(args)
-    lo, _, hi = ns.ids.partition("-")
-    motors = MotorSet.with_ids(range(int(lo), int(hi or lo) + 1), ns.protocol, fault_rate=ns.fault_rate,
+    motors = MotorSet.with_ids(parse_ids(ns.ids), ns.protocol, fault_rate=ns.fault_rate,
                                seed=ns.seed)
     adapter = SlcanAdapter(motors)
-    if ns.link:
-        if os.path.islink(ns.link):
-            os.unlink(ns.link)
-        os.symlink(adapter.port, ns.link)
-    print(f"gyems_emulator: {len(motors.motors)} X8 Pro ({ns.protocol}) behind slcan on "
-          f"{ns.link or adapter.port} ({adapter.port})", flush=True)
-    stop = threading.Event()
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda *_: stop.set())
-    stop.wait()
-    adapter.close()
-    if ns.link and os.path.islink(ns.link):
-        os.unlink(ns.link)
+    serve_until_signal(adapter, ns.link, f"gyems_emulator: {len(motors.motors)} X8 Pro ({ns.protocol}) behind slcan")
 
 
 if __name__ == "__main__":

@@ -15,18 +15,16 @@ import argparse
 import math
 import os
 import select
-import signal
-import threading
 import time
-import tty
 
 from bioloid_gait.dynamixel.emulator import AX12, SimulatedBus
 from bioloid_gait.dynamixel.protocol import Addr
+from biped_msgs_py.pty_device import PtyDevice, parse_ids, serve_until_signal
 
 __all__ = ["PtyBus", "main"]
 
 
-class PtyBus:
+class PtyBus(PtyDevice):
     """A simulated bus behind a pty; :attr:`port` is the path to open.
 
     Parameters
@@ -40,27 +38,23 @@ class PtyBus:
     """
 
     def __init__(self, bus: SimulatedBus, *, latency_timer: float = 0.001, physics_step: float = 0.002) -> None:
+        super().__init__("dxl-pty")
         self.bus = bus
         self.latency_timer = latency_timer
         self.physics_step = physics_step
-        self.master, self._slave = os.openpty()
-        tty.setraw(self.master)
-        tty.setraw(self._slave)
-        self.port = os.ttyname(self._slave)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="dxl-pty", daemon=True)
-        self._thread.start()
+        self.start()
 
     def _release_time(self, t: float) -> float:
         if self.latency_timer <= 0:
             return t
         return math.ceil(t / self.latency_timer) * self.latency_timer
 
-    def _run(self) -> None:
+    def serve(self) -> None:
+        """Answer instructions with the modelled timing."""
         pending: list[tuple[float, bytes]] = []
         last = time.monotonic()
         bus_free = last
-        while not self._stop.is_set():
+        while not self.stopped:
             now = time.monotonic()
             wait = self.physics_step if not pending else max(0.0, min(self.physics_step, pending[0][0] - now))
             try:
@@ -90,30 +84,6 @@ class PtyBus:
                 except OSError:
                     return
 
-    def unplug(self) -> None:
-        """Close the adapter's side: the driver's next read or write fails, as with a pulled cable."""
-        for fd in (self.master, self._slave):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-
-    def close(self) -> None:
-        """Stop serving; safe to call twice."""
-        self._stop.set()
-        if self._thread.is_alive() and threading.current_thread() is not self._thread:
-            self._thread.join(timeout=2.0)
-        self.unplug()
-
-
-def parse_ids(text: str) -> list[int]:
-    """``"1-18"`` or ``"1,2,5"`` -> ids."""
-    ids: list[int] = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        ids.extend(range(int(lo), int(hi or lo) + 1))
-    return ids
-
 
 def main(args: list[str] | None = None) -> None:
     """Serve simulated AX-12A servos on a pty until SIGINT/SIGTERM."""
@@ -129,18 +99,7 @@ def main(args: list[str] | None = None) -> None:
     for servo in bus.servos.values():
         servo.table[Addr.RETURN_DELAY] = ns.return_delay
     server = PtyBus(bus, latency_timer=ns.latency_timer)
-    if ns.link:
-        if os.path.islink(ns.link):
-            os.unlink(ns.link)
-        os.symlink(server.port, ns.link)
-    print(f"dxl_emulator: {len(bus.servos)} AX-12A on {ns.link or server.port} ({server.port})", flush=True)
-    stop = threading.Event()
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda *_: stop.set())
-    stop.wait()
-    server.close()
-    if ns.link and os.path.islink(ns.link):
-        os.unlink(ns.link)
+    serve_until_signal(server, ns.link, f"dxl_emulator: {len(bus.servos)} AX-12A")
 
 
 if __name__ == "__main__":

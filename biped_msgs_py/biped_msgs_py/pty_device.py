@@ -1,0 +1,80 @@
+"""Simulated devices behind a pseudo-terminal: the part every emulator shares (pure, no ROS).
+
+A driver opens :attr:`PtyDevice.port` like a USB adapter; the device answers from a thread running
+the subclass's :meth:`PtyDevice.serve` loop. :meth:`PtyDevice.unplug` closes the device side, as a
+pulled cable does. :func:`serve_until_signal` is the body of an emulator executable.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import tty
+
+__all__ = ["PtyDevice", "parse_ids", "serve_until_signal"]
+
+
+class PtyDevice:
+    """Owns the pty pair and the serving thread; subclasses implement :meth:`serve`."""
+
+    def __init__(self, name: str) -> None:
+        self.master, self._slave = os.openpty()
+        tty.setraw(self.master)
+        tty.setraw(self._slave)
+        self.port = os.ttyname(self._slave)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self.serve, name=name, daemon=True)
+
+    def start(self) -> None:
+        """Start serving (call at the end of the subclass's ``__init__``)."""
+        self._thread.start()
+
+    @property
+    def stopped(self) -> bool:
+        """Whether :meth:`close` was called; ``serve`` loops until then."""
+        return self._stop.is_set()
+
+    def serve(self) -> None:
+        """Read from :attr:`master`, answer, until :attr:`stopped` (runs in the thread)."""
+        raise NotImplementedError
+
+    def unplug(self) -> None:
+        """Close the device side: the driver's next read or write fails, as with a pulled cable."""
+        for fd in (self.master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        """Stop serving; safe to call twice."""
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
+        self.unplug()
+
+
+def parse_ids(text: str) -> list[int]:
+    """``"1-18"`` or ``"1,2,5"`` -> ids."""
+    ids: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        ids.extend(range(int(lo), int(hi or lo) + 1))
+    return ids
+
+
+def serve_until_signal(device: PtyDevice, link: str | None, banner: str) -> None:
+    """Print ``banner`` and where the device is, serve until SIGINT/SIGTERM, clean up (also ``link``)."""
+    if link:
+        if os.path.islink(link):
+            os.unlink(link)
+        os.symlink(device.port, link)
+    print(f"{banner} on {link or device.port} ({device.port})", flush=True)
+    stop = threading.Event()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda *_: stop.set())
+    stop.wait()
+    device.close()
+    if link and os.path.islink(link):
+        os.unlink(link)
