@@ -17,6 +17,8 @@ from collections.abc import Callable
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 
 from biped_msgs_py import diagnostics
+from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory
+from biped_msgs_py.robots import RobotSpec
 
 __all__ = ["DriverNode"]
 
@@ -34,6 +36,7 @@ class DriverNode(LifecycleNode):
         super().__init__(name, **kwargs)
         self.fault = ""
         self.active = False
+        self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0}
 
     # --- hooks ---------------------------------------------------------------------------------
     def open_device(self) -> None:
@@ -103,6 +106,31 @@ class DriverNode(LifecycleNode):
         self.stop_actuators()
         self.close_device()
         super().destroy_node()
+
+    # --- commands --------------------------------------------------------------------------------
+    def accept_command(self, msg, robot: RobotSpec, driven, *, positions_only: bool = False) -> JointVector | None:
+        """The project rule for ``/joint_commands``: the validated, clamped command, or ``None``.
+
+        A command with NaN/inf, unknown or duplicate joints, joints this driver does not drive (or whose
+        device is missing) or, for position servos, no positions is refused whole, counted and logged;
+        values beyond the limits are clamped, counted and logged.
+        """
+        try:
+            cmd = from_joint_trajectory(msg, robot)
+            unknown = [n for n in cmd.names if n not in driven]
+            if unknown:
+                raise JointMessageError(f"joints not driven here (or their device is missing): {unknown}")
+            if positions_only and cmd.position is None:
+                raise JointMessageError("these servos take positions (and moving speeds), not efforts")
+        except JointMessageError as exc:
+            self.counts["refused"] += 1
+            self.get_logger().error(f"refused command: {exc}", throttle_duration_sec=1.0)
+            return None
+        cmd, reports = clamp_to_limits(cmd, robot)
+        if reports:
+            self.counts["clamped"] += len(reports)
+            self.get_logger().warning("clamped: " + "; ".join(map(str, reports)), throttle_duration_sec=1.0)
+        return cmd
 
     # --- failing safe ----------------------------------------------------------------------------
     def guard(self, action: Callable[[], object]) -> bool:

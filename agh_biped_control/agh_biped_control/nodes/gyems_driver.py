@@ -22,7 +22,7 @@ from trajectory_msgs.msg import JointTrajectory
 from agh_biped_control.gyems.chain import GyemsChain, MotorConfig
 from agh_biped_control.gyems.protocol import FrameError
 from biped_msgs_py import diagnostics, topics
-from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory, to_joint_state
+from biped_msgs_py.convert import JointVector, to_joint_state
 from biped_msgs_py.driver_node import DriverNode
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import AGH
@@ -73,7 +73,7 @@ class GyemsDriver(DriverNode):
         self.chain: GyemsChain | None = None
         self.present: list[str] = []
         self.commands: dict[str, tuple[str, float, float]] = {}
-        self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0, "motor_timeouts": 0}
+        self.counts["motor_timeouts"] = 0
         self._rr = 0
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
@@ -134,19 +134,9 @@ class GyemsDriver(DriverNode):
 
     # --- ROS callbacks ---------------------------------------------------------------------------
     def _on_command(self, msg: JointTrajectory) -> None:
-        try:
-            cmd = from_joint_trajectory(msg, AGH)
-            unknown = [n for n in cmd.names if n not in self.present]
-            if unknown:
-                raise JointMessageError(f"joints not driven here (or their motor is missing): {unknown}")
-        except JointMessageError as exc:
-            self.counts["refused"] += 1
-            self.get_logger().error(f"refused command: {exc}", throttle_duration_sec=1.0)
+        cmd = self.accept_command(msg, AGH, self.present)
+        if cmd is None:
             return
-        cmd, reports = clamp_to_limits(cmd, AGH)
-        if reports:
-            self.counts["clamped"] += len(reports)
-            self.get_logger().warning("clamped: " + "; ".join(map(str, reports)), throttle_duration_sec=1.0)
         for i, name in enumerate(cmd.names):
             if cmd.effort is not None:
                 self.commands[name] = ("effort", float(cmd.effort[i]), 0.0)

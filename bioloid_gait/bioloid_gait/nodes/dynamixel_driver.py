@@ -25,7 +25,7 @@ from bioloid_gait.dynamixel.bus import DxlError, DynamixelBus
 from bioloid_gait.dynamixel.chain import DynamixelChain, ServoMap, ServoState
 from bioloid_gait.dynamixel.transport import SerialTransport, TransportError
 from biped_msgs_py import diagnostics, topics
-from biped_msgs_py.convert import JointMessageError, JointVector, clamp_to_limits, from_joint_trajectory, to_joint_state
+from biped_msgs_py.convert import JointVector, to_joint_state
 from biped_msgs_py.driver_node import DriverNode
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import BIOLOID
@@ -72,7 +72,6 @@ class DynamixelDriver(DriverNode):
         self.states: dict[str, ServoState] = {}
         self.health: dict[str, dict] = {n: {"timeouts": 0, "errors": (), "error_counts": Counter()}
                                         for n in self.servo_map.joint_names}
-        self.counts = {"refused": 0, "clamped": 0, "watchdog_trips": 0, "cycles": 0}
         self._health_rr = 0
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
@@ -148,25 +147,12 @@ class DynamixelDriver(DriverNode):
         return time.monotonic()
 
     def _on_command(self, msg: JointTrajectory) -> None:
-        try:
-            cmd = from_joint_trajectory(msg, BIOLOID)
-            unknown = [n for n in cmd.names if n not in self.chain.index] if self.chain else list(cmd.names)
-            if unknown:
-                raise JointMessageError(f"joints not driven here: {unknown}")
-            if cmd.position is None:
-                raise JointMessageError("AX-12A servos take positions (and moving speeds), not efforts")
-        except JointMessageError as exc:
-            self.counts["refused"] += 1
-            self.get_logger().error(f"refused command: {exc}", throttle_duration_sec=1.0)
+        cmd = self.accept_command(msg, BIOLOID, self.present, positions_only=True)
+        if cmd is None:
             return
-        cmd, reports = clamp_to_limits(cmd, BIOLOID)
-        if reports:
-            self.counts["clamped"] += len(reports)
-            self.get_logger().warning("clamped: " + "; ".join(map(str, reports)), throttle_duration_sec=1.0)
         speeds = cmd.velocity if cmd.velocity is not None else BIOLOID.velocity_limit[:len(cmd.names)]
         for name, q, v in zip(cmd.names, cmd.position, speeds, strict=True):
-            if name in self.present:
-                self.pending[name] = (float(q), float(v))
+            self.pending[name] = (float(q), float(v))
         if self.watchdog.feed(self._now()) and self.p["watchdog_action"] == "torque_off" and self.active:
             ids = [self.servo_map.ids[self.chain.index[n]] for n in self.present]
             self.guard(lambda: self.chain.set_torque(True, ids))
