@@ -30,6 +30,8 @@ setup(
         "console_scripts": [
             "gyems_driver = agh_biped_control.nodes.gyems_driver:main",
             "gyems_emulator = agh_biped_control.gyems.slcan_adapter:main",
+            "gait_reference = agh_biped_control.nodes.gait_reference:main",
+            "mrac_controller = agh_biped_control.nodes.mrac_controller:main",
         ],
     },
 )

@@ -62,6 +62,9 @@ ALLOWED = {
     "agh_biped_control.gyems.emulator": set(),
     "agh_biped_control.gyems.slcan_adapter": set(),
     "agh_biped_control.nodes.gyems_driver": {"rclpy", "can"},
+    "agh_biped_control.gait_reference": set(),
+    "agh_biped_control.nodes.gait_reference": {"rclpy"},
+    "agh_biped_control.nodes.mrac_controller": {"rclpy"},
     "agh_biped_control": set(),
     # drivers never import pybullet, osqp or mcap: checked by the tables above
 }

@@ -131,10 +131,10 @@ class MRAC:
         if not math.isfinite(r):
             self.fallback = self.fallback or "non-finite reference"
             return self.inner.step(y, y, ydot, self.dt)  # hold where it is
+        self.y_m = self.model.step(r)
+        self.e = y - self.y_m  # kept up to date in fallback too, for recording
         if self.fallback is not None:
             return self.inner.step(r, y, ydot, self.dt)
-        self.y_m = self.model.step(r)
-        self.e = y - self.y_m
         phi = np.array([self.filter_r.step(r), -self.filter_y.step(y)])
         if self.variant == "lyapunov":
             phi = np.array([r, -y])

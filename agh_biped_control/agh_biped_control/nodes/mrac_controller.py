@@ -1,0 +1,151 @@
+"""Node ``mrac_controller``: per-joint MRAC (or a baseline) from ``/joint_reference`` to effort commands.
+
+Subscribes ``/joint_reference`` (JointState positions) and ``/joint_states``; publishes effort
+``/joint_commands`` at ``rate`` (default 1 kHz, node clock), ``/mrac/state`` (Float64MultiArray: per
+joint ``[e, theta1, theta2, y_m]``, joints in order, for recording) and ``/diagnostics`` (1 Hz; ERROR
+with the reason when a joint fell back to its baseline). ``gamma`` and ``variant`` can be set at
+run time (each change resets the adaptation). ``controller`` selects ``mrac``, ``pd`` or ``pi_motor``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from agh_biped_control.mrac import MRAC, PD, MotorPI
+from agh_biped_control.nodes.gait_reference import JOINT_REFERENCE
+from biped_msgs_py import diagnostics, topics
+from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_state, to_joint_trajectory
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.robots import AGH
+from biped_msgs_py.spin import spin_node
+
+
+class MracController(Node):
+    """One controller per AGH joint, stepped at ``rate``."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("mrac_controller", **kwargs)
+        p = declare_parameters(self, [
+            Param("rate", 1000.0, "Control rate in Hz (node clock)", 10.0, 5000.0, read_only=True),
+            Param("controller", "mrac", "Controller", choices=("mrac", "pd", "pi_motor")),
+            Param("variant", "mit", "Adaptation law", choices=MRAC.VARIANTS),
+            Param("gamma", 10.0, "Adaptation gain", 0.0, 1e4),
+            Param("kp", 80.0, "Inner PD proportional gain, N m/rad", 0.0, 1000.0, read_only=True),
+            Param("kd", 2.5, "Inner PD derivative gain, N m s/rad", 0.0, 100.0, read_only=True),
+            Param("unit_gain", False, "Use the unit-DC-gain reference model", read_only=True),
+            Param("max_error", 0.5, "Model-following error that triggers the fallback, rad", 0.01, 10.0,
+                  read_only=True),
+            Param("stale_timeout", 0.05, "Feedback older than this gives zero torque, s", 0.001, 10.0),
+        ])
+        self.p = p
+        self.names = AGH.joint_names
+        self._build()
+        self.add_on_set_parameters_callback(self._on_set)
+        self.reference: JointVector | None = None
+        self.state: JointVector | None = None
+        self.refused = 0
+        self.state_time = 0.0
+        self.stale = 0
+        self.pub_cmd = self.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
+        self.pub_state = self.create_publisher(Float64MultiArray, "/mrac/state", topics.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+        self.create_subscription(JointState, JOINT_REFERENCE, lambda m: self._take(m, "reference"), topics.STATE_QOS)
+        self.create_subscription(JointState, topics.JOINT_STATES, lambda m: self._take(m, "state"), topics.STATE_QOS)
+        self.create_timer(1.0 / p["rate"], self._tick)
+        self.create_timer(1.0, self._diagnostics)
+
+    def _build(self) -> None:
+        self.started = False
+        p, dt = self.p, 1.0 / self.p["rate"]
+        limit = float(AGH.effort_limit[0])
+        self.ctrl = {}
+        for n in self.names:
+            if p["controller"] == "pi_motor":
+                self.ctrl[n] = MotorPI(torque_limit=limit)
+            elif p["controller"] == "pd":
+                self.ctrl[n] = PD(p["kp"], p["kd"], limit)
+            else:
+                self.ctrl[n] = MRAC(dt=dt, inner=PD(p["kp"], p["kd"], limit), gamma=p["gamma"],
+                                    variant=p["variant"], max_error=p["max_error"], unit_gain=p["unit_gain"])
+
+    def _on_set(self, changes) -> SetParametersResult:
+        for c in changes:
+            if c.name in ("gamma", "variant", "controller"):
+                self.p[c.name] = c.value
+                self._build()
+                self.get_logger().info(f"{c.name} = {c.value}: controllers rebuilt, adaptation restarted")
+        return SetParametersResult(successful=True)
+
+    def _take(self, msg: JointState, which: str) -> None:
+        try:
+            vec = from_joint_state(msg, AGH)
+        except JointMessageError as exc:
+            self.refused += 1
+            self.get_logger().error(f"refused {which}: {exc}", throttle_duration_sec=1.0)
+            return
+        setattr(self, which, vec)
+        if which == "state":
+            self.state_time = self.get_clock().now().nanoseconds * 1e-9
+
+    def _tick(self) -> None:
+        if self.reference is None or self.state is None or self.state.position is None:
+            return
+        if self.get_clock().now().nanoseconds * 1e-9 - self.state_time > self.p["stale_timeout"]:
+            self.stale += 1
+            self.get_logger().warning("/joint_states went stale: zero torque", throttle_duration_sec=1.0)
+            self.pub_cmd.publish(to_joint_trajectory(JointVector(self.names, effort=np.zeros(len(self.names)))))
+            return
+        r = self.reference.ordered("position", self.names)
+        y = self.state.ordered("position", self.names)
+        yd = self.state.ordered("velocity", self.names, fill=0.0) if self.state.velocity is not None \
+            else np.zeros(len(self.names))
+        dt = 1.0 / self.p["rate"]
+        if not self.started:  # start the reference models (and filters) where the joints are
+            for i, n in enumerate(self.names):
+                if isinstance(self.ctrl[n], MRAC):
+                    self.ctrl[n].reset(float(y[i]))
+            self.started = True
+        tau, out = [], []
+        for i, n in enumerate(self.names):
+            c = self.ctrl[n]
+            if isinstance(c, MRAC):
+                tau.append(c.step(float(r[i]), float(y[i]), float(yd[i])))
+                out += [c.e, *c.theta, c.y_m]
+            elif math.isfinite(r[i]) and math.isfinite(y[i]):
+                tau.append(c.step(float(r[i]), float(y[i]), float(yd[i]), dt))
+            else:
+                tau.append(0.0)
+        self.pub_cmd.publish(to_joint_trajectory(JointVector(self.names, effort=np.array(tau))))
+        if out:
+            self.pub_state.publish(Float64MultiArray(data=[float(v) for v in out]))
+
+    def _diagnostics(self) -> None:
+        statuses = []
+        for n, c in self.ctrl.items():
+            fb = getattr(c, "fallback", None)
+            values = {"controller": self.p["controller"]}
+            if isinstance(c, MRAC):
+                values.update(theta1=float(c.theta[0]), theta2=float(c.theta[1]), error_rad=float(c.e))
+            statuses.append(diagnostics.status(f"mrac_controller: {n}", diagnostics.ERROR if fb else diagnostics.OK,
+                                               f"fell back to the baseline: {fb}" if fb else "ok", values))
+        statuses.append(diagnostics.status("mrac_controller", diagnostics.WARN if self.refused or self.stale
+                                           else diagnostics.OK, "ok",
+                                           {"refused_inputs": self.refused, "stale_cycles": self.stale}))
+        self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), *statuses))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    spin_node(MracController, args)
+
+
+if __name__ == "__main__":
+    main()
