@@ -1,0 +1,107 @@
+"""Model following of the AGH leg on the thesis' rig: PD, the motor PI and three MRAC variants.
+
+One process, pure cores, the simulation stepped in lock-step at 1 kHz with the base hung in the air
+(``fixed_base``), the legs tracking the normative gait reference (amplitude 0.6). The error is measured
+against the reference model's output ``y_m = G(s) r`` for every controller alike (RMS over the four
+joints); the error to the raw reference ``r`` is reported too. Payload -50 % / +50 % scales the mass of
+every leg link. PD gains are tuned on the nominal leg (grid search on the steady RMSE); the MRAC
+variants adapt around that PD; for each variant the best gamma (lowest worst-case RMSE over the
+payloads among the stable ones) is reported, with ``max_stable_gamma`` the largest gamma tried that
+stays stable (no fallback, bounded error) at every payload.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from _common import finish, ros_environment
+
+ros_environment()
+
+from agh_biped_control.gait_reference import GaitReference  # noqa: E402
+from agh_biped_control.mrac import MRAC, PD, MotorPI  # noqa: E402
+from agh_biped_control.reference_model import ReferenceModel  # noqa: E402
+from biped_msgs_py.convert import JointVector  # noqa: E402
+from biped_msgs_py.resources import share_path  # noqa: E402
+from biped_sim_bridge.world import BipedWorld  # noqa: E402
+
+DT = 0.001
+REF = GaitReference(share_path("agh_biped_control", "config", "normative_gait.yaml"), amplitude=0.6)
+
+
+def run(make, payload: float, seconds: float) -> dict:
+    w = BipedWorld(robot="agh", fixed_base=True, seed=0)
+    try:
+        if payload != 1.0:
+            for link in range(w.pb.getNumJoints(w.body)):
+                if w.pb.getJointInfo(w.body, link)[12].decode().endswith(("thigh", "shank", "foot")):
+                    w.pb.changeDynamics(w.body, link, mass=w.pb.getDynamicsInfo(w.body, link)[0] * payload)
+        ctrls = [make() for _ in range(4)]
+        models = [ReferenceModel(dt=DT) for _ in range(4)]
+        q0 = w.joint_vector().position
+        for c, m, y in zip(ctrls, models, q0, strict=True):
+            m.reset(float(y))
+            if isinstance(c, MRAC):
+                c.reset(float(y))
+        n = int(seconds / DT)
+        e_m, e_r = np.empty((n, 4)), np.empty((n, 4))
+        for k in range(n):
+            r, _ = REF.sample(k * DT)
+            js = w.joint_vector()
+            q, qd = js.position, js.velocity
+            tau = [c.step(r[i], q[i], qd[i]) if isinstance(c, MRAC) else c.step(r[i], q[i], qd[i], DT)
+                   for i, c in enumerate(ctrls)]
+            w.apply_command(JointVector(w.spec.joint_names, effort=np.array(tau)))
+            w.step()
+            e_m[k] = [q[i] - models[i].step(r[i]) for i in range(4)]
+            e_r[k] = q - r
+        fell_back = any(getattr(c, "fallback", None) for c in ctrls)
+        bounded = bool(np.all(np.isfinite(e_m)) and np.abs(e_m).max() < 1.0)
+        rms = lambda e: float(np.sqrt(np.mean(e ** 2)))  # noqa: E731
+        return {"first2s": rms(e_m[:2000]), "steady": rms(e_m[2000:]), "to_reference": rms(e_r[2000:]),
+                "stable": bounded and not fell_back}
+    finally:
+        w.close()
+
+
+def evaluate(make, seconds: float) -> dict:
+    nominal, minus, plus = (run(make, p, seconds) for p in (1.0, 0.5, 1.5))
+    return {"rmse_first2s_rad": round(nominal["first2s"], 5), "rmse_steady_rad": round(nominal["steady"], 5),
+            "rmse_payload_minus50_rad": round(minus["steady"], 5), "rmse_payload_plus50_rad": round(plus["steady"], 5),
+            "rmse_to_reference_rad": round(nominal["to_reference"], 5),
+            "stable": nominal["stable"] and minus["stable"] and plus["stable"]}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs, fewer gains (same keys)")
+    ns = parser.parse_args()
+    seconds = 4.0 if ns.quick else 8.0
+    grid = [(60, 2.0), (80, 2.5), (120, 3.5)] if ns.quick else [(60, 1.5), (60, 2.5), (80, 2.0), (80, 2.5),
+                                                               (80, 3.5), (120, 3.0), (150, 4.0)]
+    gammas = [10.0, 100.0] if ns.quick else [1.0, 10.0, 30.0, 100.0, 300.0, 1000.0]
+    tuned = min(grid, key=lambda g: run(lambda: PD(*g), 1.0, seconds)["steady"])
+    result = {"pd": {**evaluate(lambda: PD(*tuned), seconds), "kp": tuned[0], "kd": tuned[1]},
+              "pi_motor": evaluate(lambda: MotorPI(), seconds)}
+    for variant in MRAC.VARIANTS:
+        runs = {g: evaluate(lambda g=g, v=variant: MRAC(dt=DT, inner=PD(*tuned), gamma=g, variant=v), seconds)
+                for g in gammas}
+        stable = [g for g, r in runs.items() if r["stable"]]
+        best = min(stable or gammas, key=lambda g: max(runs[g]["rmse_payload_minus50_rad"], runs[g]["rmse_steady_rad"],
+                                                        runs[g]["rmse_payload_plus50_rad"]))
+        key = "mit" if variant == "mit" else variant
+        result[key] = {**runs[best], "gamma": best, "max_stable_gamma": max(stable) if stable else None}
+    pd = result["pd"]
+    best = min((result[k] for k in ("mit", "mit_normalised", "lyapunov")),
+               key=lambda r: max(r["rmse_payload_minus50_rad"], r["rmse_payload_plus50_rad"]))
+    result["goal"] = {
+        "payload_rmse_ratio_to_pd": round(max(best["rmse_payload_minus50_rad"] / pd["rmse_payload_minus50_rad"],
+                                              best["rmse_payload_plus50_rad"] / pd["rmse_payload_plus50_rad"]), 3),
+        "nominal_steady_ratio_to_pd": round(best["rmse_steady_rad"] / pd["rmse_steady_rad"], 3),
+        "targets": "payload ratio <= 0.5, nominal ratio <= 1.1, stable"}
+    finish("mrac_tracking", result, ns.quick)
+
+
+if __name__ == "__main__":
+    main()
