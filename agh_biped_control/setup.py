@@ -32,6 +32,7 @@ setup(
             "gyems_emulator = agh_biped_control.gyems.slcan_adapter:main",
             "gait_reference = agh_biped_control.nodes.gait_reference:main",
             "mrac_controller = agh_biped_control.nodes.mrac_controller:main",
+            "identify = agh_biped_control.identify:main",
         ],
     },
 )

@@ -57,6 +57,7 @@ ALLOWED = {
     "bioloid_gait.nodes.dynamixel_driver": {"rclpy"},
     "agh_biped_control.reference_model": set(),
     "agh_biped_control.mrac": set(),
+    "agh_biped_control.identify": set(),
     "agh_biped_control.gyems.protocol": set(),
     "agh_biped_control.gyems.chain": set(),  # python-can only when a chain is built
     "agh_biped_control.gyems.emulator": set(),
