@@ -1,14 +1,16 @@
 """``main()`` helper shared by every node: init, spin, clean shutdown on SIGINT/SIGTERM.
 
 rclpy's own signal handlers shut the context down *and* leave a ``KeyboardInterrupt`` pending that can
-fire in the middle of the clean-up (a driver's torque-off). So this helper installs its own handlers:
-a signal only shuts the context down; the executor spins with a short timeout so the handler runs
-promptly; during ``destroy_node`` further signals are ignored, so the clean-up always completes.
+fire in the middle of the clean-up (a driver's torque-off). So this helper installs its own handlers,
+which only set a flag: calling into rclpy from a signal handler can deadlock on a lock the interrupted
+callback holds. The executor spins with a short timeout and checks the flag; during ``destroy_node``
+further signals are ignored, so the clean-up always completes.
 """
 
 from __future__ import annotations
 
 import signal
+import threading
 from collections.abc import Callable
 
 import rclpy
@@ -31,16 +33,18 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
 
+    stop = threading.Event()
+
     def on_signal(_signum, _frame) -> None:
-        rclpy.try_shutdown()
+        stop.set()
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = None
+    node = executor = None
     try:
         node = factory()
         executor = executor_factory() if executor_factory else SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok():
+        while rclpy.ok() and not stop.is_set():
             executor.spin_once(timeout_sec=WAKE_PERIOD_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -51,6 +55,8 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
         for s in previous:
             signal.signal(s, signal.SIG_IGN)  # nothing interrupts the clean-up
         try:
+            if executor is not None:
+                executor.shutdown(timeout_sec=2.0)
             if node is not None:
                 node.destroy_node()
         finally:
