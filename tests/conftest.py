@@ -122,9 +122,17 @@ def start_node(ros_env):
         return procs[-1]
 
     yield start
+    hung = []
     for p in procs:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
-        out, _ = p.communicate(timeout=20)
+        try:
+            out, _ = p.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()  # never leave a process behind
+            out, _ = p.communicate()
+            hung.append(out)
+            continue
         assert p.returncode == 0, out
+    assert not hung, f"node did not stop on SIGINT within 20 s: {hung[0][-2000:]}"
 
