@@ -123,6 +123,20 @@ def build_command(spec: NodeSpec, use_sim_time: bool) -> list[str]:
     return cmd
 
 
+try:  # loaded here, in the parent: the child between fork and exec must not import or allocate
+    import ctypes
+
+    _PRCTL = ctypes.CDLL("libc.so.6", use_errno=True).prctl
+except (OSError, AttributeError):
+    _PRCTL = None
+
+
+def _die_with_parent() -> None:
+    """In the child: get SIGTERM if run_graph itself dies (even by SIGKILL), so no node is orphaned (Linux)."""
+    if _PRCTL is not None:
+        _PRCTL(1, 15)  # PR_SET_PDEATHSIG, SIGTERM
+
+
 def _pump(name: str, stream, lock: threading.Lock) -> None:
     for line in iter(stream.readline, ""):
         with lock:
@@ -151,7 +165,8 @@ def run(graph: Graph, log=print) -> int:
             cmd = build_command(spec, has_sim and spec.executable != "sim_bridge")
             log(f"[run_graph] starting {spec.name}: {' '.join(cmd)}")
             procs[spec.name] = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                                text=True, env=env, start_new_session=True, bufsize=1)
+                                                text=True, env=env, start_new_session=True, bufsize=1,
+                                                preexec_fn=_die_with_parent)
             t = threading.Thread(target=_pump, args=(spec.name, procs[spec.name].stdout, lock), daemon=True)
             t.start()
             pumps.append(t)
