@@ -55,8 +55,8 @@ class Evaluator:
 
 def warm_samples(seed: int, warm: int) -> list[np.ndarray]:
     """The control vectors of FNAC's initial dataset for ``seed`` (its first ``warm`` policy draws)."""
-    f = FNAC(LO, HI, mean=hand_tuned().as_vector(), std=0.08, seed=seed)
-    return [f.from_unit(f.policy.sample(f.rng)) for _ in range(warm)]
+    f = FNAC(LO, HI, mean=hand_tuned().as_vector(), std=0.08, warm_trials=warm, seed=seed)
+    return [f.propose()[0] for _ in range(warm)]
 
 
 def run_fnac(seed: int, budget: int, warm: int) -> dict:

@@ -96,18 +96,23 @@ class FNAC:
         Largest change of the mean per update, in box widths (per parameter).
     std_bounds
         Range of the standard deviations, in box widths.
+    warm_trials
+        Initial exploration: the first ``warm_trials`` samples come from the initial policy (no uniform
+        draws), the first update follows them, later ones every ``batch`` (0: updates every ``batch``).
     seed
         Seed of the sampling.
     """
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray, *, mean: np.ndarray, std: float = 0.1,
                  epsilon: float = 0.1, batch: int = 20, alpha: float = 3.0, ridge: float = 1e-6,
-                 max_mean_step: float = 0.1, std_bounds: tuple[float, float] = (0.02, 0.3), seed: int = 0) -> None:
+                 max_mean_step: float = 0.1, std_bounds: tuple[float, float] = (0.02, 0.3), warm_trials: int = 0,
+                 seed: int = 0) -> None:
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         self.policy = GaussianPolicy(self.to_unit(np.asarray(mean, float)),
                                      np.full(self.lo.size, math.log(std)))
         self.epsilon, self.batch, self.alpha, self.ridge = epsilon, batch, alpha, ridge
         self.max_mean_step, self.std_bounds = max_mean_step, std_bounds
+        self.warm_trials = warm_trials
         self.rng = np.random.default_rng(seed)
         self.u: list[np.ndarray] = []
         self.behaviour: list[float] = []  # pi_0(p_i), densities in normalised coordinates
@@ -132,20 +137,25 @@ class FNAC:
 
     def propose(self) -> tuple[np.ndarray, float, bool]:
         """Next control vector (SI), its behaviour density, and whether it was a uniform draw."""
+        if len(self.u) < self.warm_trials:  # initial exploration: the policy alone
+            u = self.policy.sample(self.rng)
+            return self.from_unit(u), float(np.exp(self.policy.log_pdf(u))[0]), False
         uniform = bool(self.rng.random() < self.epsilon)
         u = self.rng.random(self.lo.size) if uniform else self.policy.sample(self.rng)
         return self.from_unit(u), self.mixture_density(u), uniform
 
     def add(self, p: np.ndarray, behaviour_density: float, objective: float) -> bool:
-        """Add one trial to D (``objective`` = 1/T, 0 on failure); update when a batch is full.
+        """Add one trial to D (``objective`` = 1/T, 0 on failure) and update when due.
 
-        Returns whether the policy was updated.
+        The first update follows the warm trials, later ones come every ``batch`` trials. Returns
+        whether the policy was updated.
         """
         self.u.append(self.to_unit(p))
         self.behaviour.append(float(behaviour_density))
         self.objective.append(float(objective))
         self.since_update += 1
-        if self.since_update >= self.batch:
+        n = len(self.u)
+        if n >= self.warm_trials and (n == self.warm_trials or self.since_update >= self.batch):
             self.update()
             return True
         return False

@@ -86,8 +86,9 @@ class FnacLoop:
         self.evaluate = evaluate
         self.log_path = Path(log_path)
         mean = start.as_vector() if start is not None else (LO + HI) / 2
-        self.fnac = FNAC(LO, HI, mean=mean, std=start_std, epsilon=epsilon, batch=batch, alpha=alpha, seed=seed)
-        self.warm_trials, self.t_max = warm_trials, t_max
+        self.fnac = FNAC(LO, HI, mean=mean, std=start_std, epsilon=epsilon, batch=batch, alpha=alpha,
+                         warm_trials=warm_trials, seed=seed)
+        self.t_max = t_max
         self.records = load_records(self.log_path)
         for r in self.records:
             self.fnac.u.append(self.fnac.to_unit(np.array(r["p"])))
@@ -106,21 +107,10 @@ class FnacLoop:
         """Run, learn from and log one trial; return its record."""
         n = len(self.records)
         f = self.fnac
-        if n < self.warm_trials:
-            u = f.policy.sample(f.rng)
-            p, density, uniform = f.from_unit(u), float(np.exp(f.policy.log_pdf(u))[0]), False
-        else:
-            p, density, uniform = f.propose()
+        p, density, uniform = f.propose()
         params = GaitParams.from_vector(np.clip(p, LO, HI))
         result = self.evaluate(params, n)
-        f.u.append(f.to_unit(params.as_vector()))
-        f.behaviour.append(density)
-        f.objective.append(result.objective)
-        f.since_update += 1
-        updated = False
-        if n + 1 >= self.warm_trials and f.since_update >= (f.batch if n + 1 > self.warm_trials else 1):
-            f.update()
-            updated = True
+        updated = f.add(params.as_vector(), density, result.objective)
         record = {"trial": n, "p": params.as_vector().tolist(), "params": asdict(params),
                   "behaviour_density": density, "uniform": uniform, **result.as_dict(),
                   "objective": result.objective,

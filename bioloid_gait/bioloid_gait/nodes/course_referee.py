@@ -24,6 +24,7 @@ from bioloid_gait.course import CourseJudge, TrialResult
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.spin import spin_node
+from biped_msgs_py.stamps import from_time
 
 
 class CourseReferee(Node):
@@ -95,7 +96,7 @@ class CourseReferee(Node):
         self.fallen = msg.data
 
     def _on_odom(self, msg: Odometry) -> None:
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = from_time(msg.header.stamp)
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
         if self.state == "arming":
             self.judge.start(t, x, y)

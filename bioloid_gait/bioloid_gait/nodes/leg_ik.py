@@ -23,6 +23,7 @@ from biped_msgs_py.convert import JointVector, to_joint_trajectory
 from biped_msgs_py.params import Param, declare_parameters
 from biped_msgs_py.robots import AX12_SPEED, BIOLOID
 from biped_msgs_py.spin import spin_node
+from biped_msgs_py.stamps import from_time
 
 
 class LegIKNode(Node):
@@ -68,7 +69,7 @@ class LegIKNode(Node):
             self.get_logger().warning(f"{' and '.join(('left', 'right')[i] for i in missed)} foot target outside "
                                       f"the IK table: holding the last reachable pose ({self.misses} so far)",
                                       throttle_duration_sec=1.0)
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp = from_time(msg.header.stamp)
         dt = self.period if self.last_stamp is None else min(max(stamp - self.last_stamp, 1e-3), 0.1)
         self.last_stamp = stamp
         speeds = synchronized_speeds(self.last, q, dt, self.max_speed, self.min_speed)
