@@ -108,8 +108,9 @@ def test_reset_service_restores_pose_and_time_moves_on(ros, bridge):
     bridge(robot="agh", real_time_factor=1.0)
     probe = Probe(ros)
     ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0, what="command subscription")
-    probe.cmd.publish(to_joint_trajectory(JointVector(AGH.joint_names, effort=np.zeros(4))))
-    ros.wait_for(lambda: probe.latched.get("fallen") is True, what="limp robot falls")
+    limp = to_joint_trajectory(JointVector(AGH.joint_names, effort=np.zeros(4)))
+    # re-sent while waiting: a first message can be lost while discovery is still completing
+    ros.wait_for(lambda: probe.cmd.publish(limp) or probe.latched.get("fallen") is True, what="limp robot falls")
     t_before = probe.clock[-1]
     resp = ros.call(probe.reset, Trigger.Request())
     assert resp.success and "start pose" in resp.message
