@@ -7,7 +7,10 @@ joints); the error to the raw reference ``r`` is reported too. Payload -50 % / +
 every leg link. PD gains are tuned on the nominal leg (grid search on the steady RMSE); the MRAC
 variants adapt around that PD; for each variant the best gamma (lowest worst-case RMSE over the
 payloads among the stable ones) is reported, with ``max_stable_gamma`` the largest gamma tried that
-stays stable (no fallback, bounded error) at every payload.
+stays stable (no fallback, bounded error) at every payload. ``lyapunov_feedforward`` is the
+Lyapunov variant with the adaptive model-reference feedforward (our extension, see
+:mod:`agh_biped_control.mrac`). A full run also draws ``results/mrac_l_hip.png`` and
+``mrac_l_knee.png`` (response, error and torque for gamma 1, 10, 100, like the thesis' Fig. 3.8-3.13).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from _common import finish, ros_environment
+from _common import RESULTS, finish, ros_environment
 
 ros_environment()
 
@@ -30,7 +33,7 @@ DT = 0.001
 REF = GaitReference(share_path("agh_biped_control", "config", "normative_gait.yaml"), amplitude=0.6)
 
 
-def run(make, payload: float, seconds: float) -> dict:
+def run(make, payload: float, seconds: float, traces: bool = False) -> dict:
     w = BipedWorld(robot="agh", fixed_base=True, seed=0)
     try:
         if payload != 1.0:
@@ -45,7 +48,7 @@ def run(make, payload: float, seconds: float) -> dict:
             if isinstance(c, MRAC):
                 c.reset(float(y))
         n = int(seconds / DT)
-        e_m, e_r = np.empty((n, 4)), np.empty((n, 4))
+        e_m, e_r, ys, us, rs = (np.empty((n, 4)) for _ in range(5))
         for k in range(n):
             r, _ = REF.sample(k * DT)
             js = w.joint_vector()
@@ -56,11 +59,15 @@ def run(make, payload: float, seconds: float) -> dict:
             w.step()
             e_m[k] = [q[i] - models[i].step(r[i]) for i in range(4)]
             e_r[k] = q - r
+            ys[k], us[k], rs[k] = q, tau, r
         fell_back = any(getattr(c, "fallback", None) for c in ctrls)
         bounded = bool(np.all(np.isfinite(e_m)) and np.abs(e_m).max() < 1.0)
         rms = lambda e: float(np.sqrt(np.mean(e ** 2)))  # noqa: E731
-        return {"first2s": rms(e_m[:2000]), "steady": rms(e_m[2000:]), "to_reference": rms(e_r[2000:]),
-                "stable": bounded and not fell_back}
+        out = {"first2s": rms(e_m[:2000]), "steady": rms(e_m[2000:]), "to_reference": rms(e_r[2000:]),
+               "stable": bounded and not fell_back}
+        if traces:
+            out.update(t=np.arange(n) * DT, y=ys, y_m=ys - e_m, r=rs, u=us, e=e_m)
+        return out
     finally:
         w.close()
 
@@ -71,6 +78,36 @@ def evaluate(make, seconds: float) -> dict:
             "rmse_payload_minus50_rad": round(minus["steady"], 5), "rmse_payload_plus50_rad": round(plus["steady"], 5),
             "rmse_to_reference_rad": round(nominal["to_reference"], 5),
             "stable": nominal["stable"] and minus["stable"] and plus["stable"]}
+
+
+def plot(tuned: tuple[float, float], gammas: list[float], seconds: float) -> None:
+    """Fig. 3.8-3.13 style: response, model-following error and control torque per joint, per gamma (MIT)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = {g: run(lambda g=g: MRAC(dt=DT, inner=PD(*tuned), gamma=g, variant="mit"), 1.0, seconds, traces=True)
+            for g in gammas}
+    for j, joint in ((0, "l_hip"), (1, "l_knee")):
+        fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+        first = runs[gammas[0]]
+        ax[0].plot(first["t"], first["r"][:, j], "k:", lw=1, label="reference r")
+        ax[0].plot(first["t"], first["y_m"][:, j], "k--", lw=1, label="model y_m = G r")
+        for g, res in runs.items():
+            ax[0].plot(res["t"], res["y"][:, j], lw=0.8, label=f"y, gamma {g:g}")
+            ax[1].plot(res["t"], res["e"][:, j], lw=0.8, label=f"gamma {g:g}")
+            ax[2].plot(res["t"], res["u"][:, j], lw=0.8, label=f"gamma {g:g}")
+        ax[0].set_ylabel("angle, rad")
+        ax[1].set_ylabel("y - y_m, rad")
+        ax[2].set_ylabel("torque, N m")
+        ax[2].set_xlabel("time, s")
+        ax[0].legend(fontsize=7, ncol=2)
+        ax[1].legend(fontsize=7)
+        ax[0].set_title(f"MRAC (MIT rule) on the hung AGH leg, {joint}")
+        fig.tight_layout()
+        fig.savefig(RESULTS / f"mrac_{joint}.png", dpi=90)
+        plt.close(fig)
 
 
 def main() -> None:
@@ -90,16 +127,20 @@ def main() -> None:
         stable = [g for g, r in runs.items() if r["stable"]]
         best = min(stable or gammas, key=lambda g: max(runs[g]["rmse_payload_minus50_rad"], runs[g]["rmse_steady_rad"],
                                                         runs[g]["rmse_payload_plus50_rad"]))
-        key = "mit" if variant == "mit" else variant
-        result[key] = {**runs[best], "gamma": best, "max_stable_gamma": max(stable) if stable else None}
+        result[variant] = {**runs[best], "gamma": best, "max_stable_gamma": max(stable) if stable else None}
+    ff = {"gamma": 30.0, "gamma_ff": 0.1, "lam": 50.0}  # chosen by a sweep on the nominal and +50 % legs
+    result["lyapunov_feedforward"] = {**evaluate(lambda: MRAC(dt=DT, inner=PD(*tuned), variant="lyapunov",
+                                                              feedforward=True, **ff), seconds), **ff}
     pd = result["pd"]
-    best = min((result[k] for k in ("mit", "mit_normalised", "lyapunov")),
+    best = min((result[k] for k in (*MRAC.VARIANTS, "lyapunov_feedforward")),
                key=lambda r: max(r["rmse_payload_minus50_rad"], r["rmse_payload_plus50_rad"]))
     result["goal"] = {
         "payload_rmse_ratio_to_pd": round(max(best["rmse_payload_minus50_rad"] / pd["rmse_payload_minus50_rad"],
                                               best["rmse_payload_plus50_rad"] / pd["rmse_payload_plus50_rad"]), 3),
         "nominal_steady_ratio_to_pd": round(best["rmse_steady_rad"] / pd["rmse_steady_rad"], 3),
         "targets": "payload ratio <= 0.5, nominal ratio <= 1.1, stable"}
+    if not ns.quick:
+        plot(tuned, [1.0, 10.0, 100.0], 4.0)
     finish("mrac_tracking", result, ns.quick)
 
 

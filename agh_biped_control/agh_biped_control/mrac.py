@@ -9,6 +9,12 @@ error to the reference model is ``e = y - y_m``, ``y_m = G(s) r``. Adaptation, s
 - ``mit_normalised``: the same divided by ``alpha + phi^T phi`` (robust to the signal level);
 - ``lyapunov``: ``dtheta1/dt = -gamma e r``, ``dtheta2/dt = +gamma e y`` (no sensitivity filter).
 
+With ``feedforward=True`` (our extension, off by default) an adaptive model-reference feedforward
+is added to the torque: ``tau_ff = w^T psi``, ``psi = [yddot_m, ydot_m, sin y, cos y, 1]`` (the
+reference model's acceleration and velocity, and gravity-like terms), adapted by the Lyapunov rule
+``dw/dt = -gamma_ff psi s`` on the filtered error ``s = edot + lam e``. It learns the inertia, damping
+and gravity load the outer gains cannot express, which is what a payload change alters.
+
 The gains are clamped to bounds. NaN in the inputs, a gain stuck at its clamp for longer than
 ``clamp_time``, or an error beyond ``max_error`` drops the controller to its safe baseline (the
 inner loop tracking ``r`` directly; no torque while the feedback is not finite, holding the present
@@ -95,18 +101,28 @@ class MRAC:
         Largest model-following error in rad before the controller falls back.
     unit_gain
         Use the unit-DC-gain reference model.
+    feedforward
+        Add the adaptive model-reference feedforward (see the module docstring).
+    gamma_ff
+        Adaptation gain of the feedforward weights.
+    lam
+        Corner of the filtered error ``s = edot + lam e``, 1/s.
+    ff_bound
+        Bound on each feedforward weight (its torque share is clipped to the inner loop's limit too).
     """
 
     VARIANTS = ("mit", "mit_normalised", "lyapunov")
 
     def __init__(self, *, dt: float, inner: PD | MotorPI, gamma: float = 1.0, variant: str = "mit",
                  theta_bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.2, 5.0), (-3.0, 3.0)),
-                 alpha: float = 0.1, clamp_time: float = 1.0, max_error: float = 0.5, unit_gain: bool = False) -> None:
+                 alpha: float = 0.1, clamp_time: float = 1.0, max_error: float = 0.5, unit_gain: bool = False,
+                 feedforward: bool = False, gamma_ff: float = 1.0, lam: float = 20.0, ff_bound: float = 50.0) -> None:
         if variant not in self.VARIANTS:
             raise ValueError(f"variant must be one of {self.VARIANTS}")
         self.dt, self.inner, self.gamma, self.variant = dt, inner, gamma, variant
         self.bounds = np.array(theta_bounds, dtype=float)
         self.alpha, self.clamp_time, self.max_error = alpha, clamp_time, max_error
+        self.feedforward, self.gamma_ff, self.lam, self.ff_bound = feedforward, gamma_ff, lam, ff_bound
         self.model = ReferenceModel(dt=dt, unit_gain=unit_gain)
         self.filter_r = ReferenceModel(dt=dt, unit_gain=unit_gain)
         self.filter_y = ReferenceModel(dt=dt, unit_gain=unit_gain)
@@ -115,6 +131,9 @@ class MRAC:
     def reset(self, y0: float = 0.0) -> None:
         """Nominal gains (``u_c = r``), models at rest at ``y0``, no fallback."""
         self.theta = np.array([1.0, 0.0])
+        self.w = np.zeros(5)
+        self._ym_hist = [y0, y0]  # y_m one and two periods ago, for its derivatives
+        self._e_prev = 0.0
         for m in (self.model, self.filter_r, self.filter_y):
             m.reset(y0)
         self.inner.reset()
@@ -151,4 +170,18 @@ class MRAC:
         if self.fallback is not None:
             return self.inner.step(r, y, ydot, self.dt)
         u_c = self.theta[0] * r - self.theta[1] * y
-        return self.inner.step(u_c, y, ydot, self.dt)
+        limit = getattr(self.inner, "torque_limit", math.inf)
+        return float(np.clip(self.inner.step(u_c, y, ydot, self.dt) + self._feedforward(y), -limit, limit))
+
+    def _feedforward(self, y: float) -> float:
+        """Adaptive feedforward torque in N m (0 unless enabled); adapts ``w`` on this period's error."""
+        y1, y2 = self._ym_hist
+        ydot_m, yddot_m = (self.y_m - y1) / self.dt, (self.y_m - 2 * y1 + y2) / self.dt ** 2
+        self._ym_hist = [self.y_m, y1]
+        edot, self._e_prev = (self.e - self._e_prev) / self.dt, self.e
+        if not self.feedforward:
+            return 0.0
+        psi = np.array([yddot_m, ydot_m, math.sin(y), math.cos(y), 1.0])
+        s = edot + self.lam * self.e
+        self.w = np.clip(self.w - self.gamma_ff * psi * s * self.dt, -self.ff_bound, self.ff_bound)
+        return float(self.w @ psi)

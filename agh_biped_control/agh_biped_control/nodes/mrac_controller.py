@@ -4,7 +4,7 @@ Subscribes ``/joint_reference`` (JointState positions) and ``/joint_states``; pu
 ``/joint_commands`` at ``rate`` (default 1 kHz, node clock), ``/mrac/state`` (Float64MultiArray: per
 joint ``[e, theta1, theta2, y_m]``, joints in order, for recording) and ``/diagnostics`` (1 Hz; ERROR
 with the reason when a joint fell back to its baseline). ``gamma`` and ``variant`` can be set at
-run time (each change resets the adaptation). ``controller`` selects ``mrac``, ``pd`` or ``pi_motor``.
+run time, as can ``feedforward`` and ``gamma_ff`` (each change resets the adaptation). ``controller`` selects ``mrac``, ``pd`` or ``pi_motor``.
 """
 
 from __future__ import annotations
@@ -38,6 +38,8 @@ class MracController(Node):
             Param("controller", "mrac", "Controller", choices=("mrac", "pd", "pi_motor")),
             Param("variant", "mit", "Adaptation law", choices=MRAC.VARIANTS),
             Param("gamma", 10.0, "Adaptation gain", 0.0, 1e4),
+            Param("feedforward", False, "Add the adaptive model-reference feedforward (Lyapunov rule)"),
+            Param("gamma_ff", 0.1, "Adaptation gain of the feedforward weights", 0.0, 100.0),
             Param("kp", 80.0, "Inner PD proportional gain, N m/rad", 0.0, 1000.0, read_only=True),
             Param("kd", 2.5, "Inner PD derivative gain, N m s/rad", 0.0, 100.0, read_only=True),
             Param("unit_gain", False, "Use the unit-DC-gain reference model", read_only=True),
@@ -74,11 +76,12 @@ class MracController(Node):
                 self.ctrl[n] = PD(p["kp"], p["kd"], limit)
             else:
                 self.ctrl[n] = MRAC(dt=dt, inner=PD(p["kp"], p["kd"], limit), gamma=p["gamma"],
-                                    variant=p["variant"], max_error=p["max_error"], unit_gain=p["unit_gain"])
+                                    variant=p["variant"], max_error=p["max_error"], unit_gain=p["unit_gain"],
+                                    feedforward=p["feedforward"], gamma_ff=p["gamma_ff"], lam=50.0)
 
     def _on_set(self, changes) -> SetParametersResult:
         for c in changes:
-            if c.name in ("gamma", "variant", "controller"):
+            if c.name in ("gamma", "variant", "controller", "feedforward", "gamma_ff"):
                 self.p[c.name] = c.value
                 self._build()
                 self.get_logger().info(f"{c.name} = {c.value}: controllers rebuilt, adaptation restarted")
