@@ -4,7 +4,8 @@ Subscribes ``/joint_reference`` (JointState positions) and ``/joint_states``; pu
 ``/joint_commands`` at ``rate`` (default 1 kHz, node clock), ``/mrac/state`` (Float64MultiArray: per
 joint ``[e, theta1, theta2, y_m]``, joints in order, for recording) and ``/diagnostics`` (1 Hz; ERROR
 with the reason when a joint fell back to its baseline). ``gamma`` and ``variant`` can be set at
-run time, as can ``feedforward`` and ``gamma_ff`` (each change resets the adaptation). ``controller`` selects ``mrac``, ``pd`` or ``pi_motor``.
+run time, as can ``feedforward`` and ``gamma_ff`` (each change resets the adaptation).
+``controller`` selects ``mrac``, ``pd`` or ``pi_motor``.
 """
 
 from __future__ import annotations
