@@ -33,6 +33,7 @@ setup(
             "gait_reference = agh_biped_control.nodes.gait_reference:main",
             "mrac_controller = agh_biped_control.nodes.mrac_controller:main",
             "identify = agh_biped_control.identify:main",
+            "ismpc_planner = agh_biped_control.nodes.ismpc_planner:main",
         ],
     },
 )

@@ -66,6 +66,13 @@ ALLOWED = {
     "agh_biped_control.gait_reference": set(),
     "agh_biped_control.nodes.gait_reference": {"rclpy"},
     "agh_biped_control.nodes.mrac_controller": {"rclpy"},
+    "agh_biped_control.lip": set(),
+    "agh_biped_control.footsteps": set(),
+    "agh_biped_control.mpc_common": {"osqp"},
+    "agh_biped_control.ismpc": {"osqp"},
+    "agh_biped_control.standard_mpc": {"osqp"},
+    "agh_biped_control.lip_walk": {"osqp"},
+    "agh_biped_control.nodes.ismpc_planner": {"rclpy", "osqp"},
     "agh_biped_control": set(),
     # drivers never import pybullet, osqp or mcap: checked by the tables above
 }

@@ -1,0 +1,130 @@
+"""The standard gait MPC of Wieber (2006), for comparison with IS-MPC. Pure numpy + OSQP.
+
+Per axis the CoM ``(x_c, xd_c, xdd_c)`` is driven by its jerk (:func:`agh_biped_control.lip.jerk_matrices`),
+the ZMP is ``x_z = x_c - xdd_c / omega^2``. Cost ``jerk_weight sum jerk^2 + zmp_weight sum (z_j -
+centre_j)^2``; the same ZMP box constraints as IS-MPC; no stability constraint. Its stability depends
+on the horizon and on the ratio ``jerk_weight / zmp_weight`` (Wieber used 1e-6). Sparse form: the
+states and jerks are all variables, the dynamics equality rows. Same failure handling as
+:class:`agh_biped_control.ismpc.ISMPC`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from agh_biped_control.footsteps import FootstepPlan
+from agh_biped_control.lip import jerk_matrices, omega_of
+from agh_biped_control.mpc_common import MpcResult, QpStats, solved
+
+__all__ = ["StandardMPC"]
+
+
+class StandardMPC:
+    """Wieber's linear MPC on the CoM jerk.
+
+    Parameters
+    ----------
+    plan
+        The footstep plan.
+    dt
+        Sampling time in s.
+    horizon
+        Prediction horizon in s.
+    h_com
+        CoM height in m.
+    jerk_weight, zmp_weight
+        Cost weights (only their ratio matters).
+    eps
+        OSQP tolerance.
+    """
+
+    def __init__(self, *, plan: FootstepPlan, dt: float = 0.01, horizon: float = 2.0, h_com: float = 0.6,
+                 jerk_weight: float = 1e-6, zmp_weight: float = 1.0, eps: float = 1e-4) -> None:
+        self.plan, self.dt = plan, dt
+        self.n = max(2, int(round(horizon / dt)))
+        self.omega = omega_of(h_com)
+        self.a, self.b = jerk_matrices(dt)
+        self.zr = np.array([1.0, 0.0, -1.0 / self.omega ** 2])  # z = zr . state
+        self.jerk_weight, self.zmp_weight = jerk_weight, zmp_weight
+        n = self.n
+        # per axis [v_0..v_{n-1}, s_1..s_n (3 each)], v = dt^3 jerk: s_{k+1} - A s_k - B j_k = (A s_0 for k = 0)
+        eye3n = sp.eye(3 * n)
+        sub = sp.kron(sp.diags([np.ones(n - 1)], [-1], shape=(n, n)), sp.csr_matrix(self.a))
+        box = sp.hstack([sp.csr_matrix((n, n)), sp.kron(sp.eye(n), sp.csr_matrix(self.zr[None, :]))])
+        rv = jerk_weight / dt ** 6  # the weight on v
+        scale = 1.0 / max(rv, zmp_weight)  # only the ratio matters; keep the numbers near 1
+        dyn_scaled = sp.hstack([-sp.kron(sp.eye(n), sp.csr_matrix(self.b[:, None] / dt ** 3)), eye3n - sub])
+        axis = sp.vstack([dyn_scaled, box])
+        p_axis = sp.block_diag([rv * scale * sp.eye(n),
+                                sp.kron(sp.eye(n), sp.csr_matrix(zmp_weight * scale * np.outer(self.zr, self.zr)))])
+        self.q_scale = zmp_weight * scale
+        self.nv, self.rows = 4 * n, axis.shape[0]
+        self.P = sp.block_diag([p_axis, p_axis], format="csc")
+        self.A = sp.block_diag([axis, axis], format="csc")
+        self.solver = osqp.OSQP()
+        self.solver.setup(self.P, np.zeros(2 * self.nv), self.A, -np.ones(2 * self.rows), np.ones(2 * self.rows),
+                          eps_abs=eps, eps_rel=eps, polishing=False, warm_starting=True, verbose=False,
+                          max_iter=10000)
+        self.stats = QpStats()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous plan and the warm start."""
+        self.previous: np.ndarray | None = None
+        self.shift = 0
+        self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
+
+    def step(self, state: np.ndarray, t: float) -> MpcResult:
+        """Solve at ``t`` from ``state`` (2, 3): per axis ``(x_c, xd_c, xdd_c)``; the input is the jerk."""
+        state = np.asarray(state, dtype=float).reshape(2, 3)
+        n = self.n
+        times = t + self.dt * np.arange(1, n + 1)
+        lo, hi = self.plan.bounds(times)
+        centre = self.plan.centre(times)
+        l_all, u_all, q_all = [], [], []
+        for ax in range(2):
+            rhs = np.zeros(3 * n)
+            rhs[:3] = self.a @ state[ax]
+            l_all.append(np.concatenate([rhs, lo[:, ax]]))
+            u_all.append(np.concatenate([rhs, hi[:, ax]]))
+            q_all.append(np.concatenate([np.zeros(n), np.kron(-self.q_scale * centre[:, ax], self.zr)]))
+        self.solver.update(q=np.concatenate(q_all), l=np.concatenate(l_all), u=np.concatenate(u_all))
+        t0 = time.perf_counter()
+        res = self.solver.solve(raise_error=False)
+        ms = (time.perf_counter() - t0) * 1e3
+        ok = solved(res) and np.all(np.isfinite(res.x))
+        self.stats.add(ms, int(res.info.iter), ok)
+        if ok:
+            jerk = res.x.reshape(2, self.nv)[:, :n] / self.dt ** 3
+            self.previous, self.shift = jerk, 0
+            status = "solved"
+        else:
+            status = str(res.info.status)
+            self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
+            self.shift += 1
+            if self.previous is not None and self.shift < n:
+                jerk = np.concatenate([self.previous[:, self.shift:], np.zeros((2, self.shift))], axis=1)
+            else:
+                jerk = np.zeros((2, n))
+        return MpcResult(ok=bool(ok), status=status, zmp_velocity=jerk[:, 0].copy(),
+                         com=self.predict(state, jerk), solve_ms=ms, iterations=int(res.info.iter))
+
+    def predict(self, state: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+        """Predicted ``(n + 1, 2, 3)`` states under ``jerk`` (2, n) in m/s^3."""
+        out = np.empty((self.n + 1, 2, 3))
+        out[0] = state
+        for j in range(self.n):
+            out[j + 1] = out[j] @ self.a.T + jerk[:, j, None] * self.b
+        return out
+
+    def advance(self, state: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+        """The CoM one ``dt`` on under ``jerk`` (2,) in m/s^3."""
+        return np.asarray(state) @ self.a.T + np.asarray(jerk)[:, None] * self.b
+
+    def zmp(self, state: np.ndarray) -> np.ndarray:
+        """ZMP (2,) in m of ``state`` (2, 3)."""
+        return np.asarray(state) @ self.zr

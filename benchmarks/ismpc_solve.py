@@ -1,0 +1,115 @@
+"""IS-MPC solve times (sparse vs condensed QP), minimum stable horizons, pushes, and Fig. 4.2.
+
+One process, pure cores, the thesis' walk on the LIP (h_CoM 0.6 m, dt 0.01 s, a step every 0.5 s of
+which 0.3 s single support, 0.1 m square feet, 20 steps of 0.1 m, 0.2 m wide):
+
+- ``sparse`` / ``condensed``: every two-axis solve of an IS-MPC walk at a 2 s horizon (anticipative
+  tail), timed around OSQP's ``solve``; ``speedup_p50`` = condensed p50 / sparse p50, same run;
+- ``min_stable_horizon_s``: the shortest horizon on a grid up to 10 gait cycles (10 s) at which the
+  walk is bounded (every solve succeeds, ZMP in the box, CoM at rest over the final stance), for
+  IS-MPC and for the standard MPC at several jerk/ZMP weight ratios (SI units: jerk in m/s^3, ZMP in
+  m); ``null`` where none on the grid is;
+- ``push_m_s``: the largest CoM velocity jump IS-MPC (2 s) survives, per direction, at mid single and
+  mid double support of step 5 (bisection to 0.01 m/s), with the thesis' cost alone (``zmp_weight_0``)
+  and with the ZMP-to-centre term (``zmp_weight_100``): the thesis' cost lets the ZMP ride the
+  box's edge, leaving no margin for a push towards it;
+- a full run draws ``results/ismpc_fig42.png``: CoM and ZMP x and y against the foot boxes for IS-MPC
+  and the standard MPC at 2 s, and the standard MPC at its shortest stable horizon.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from _common import RESULTS, finish
+
+from agh_biped_control.footsteps import default_plan
+from agh_biped_control.ismpc import ISMPC
+from agh_biped_control.lip_walk import walk
+from agh_biped_control.standard_mpc import StandardMPC
+
+RATIOS = (1e-6, 1e-4, 1e-2, 1.0)
+
+
+def min_horizon(make, grid: list[float]) -> float | None:
+    for h in grid:
+        if walk(make(h)).ok:
+            return h
+    return None
+
+
+def largest_push(plan, t_push: float, direction: np.ndarray, zmp_weight: float, hi: float = 2.0) -> float:
+    lo = 0.0
+    while hi - lo > 0.01:
+        mid = (lo + hi) / 2
+        ok = walk(ISMPC(plan=plan, horizon=2.0, zmp_weight=zmp_weight), pushes={t_push: direction * mid}).ok
+        lo, hi = (mid, hi) if ok else (lo, mid)
+    return round(lo, 3)
+
+
+def plot(plan, runs: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(len(runs), 2, figsize=(11, 3.2 * len(runs)), squeeze=False)
+    t = np.arange(0.0, plan.end_time + 2.0, 0.01)
+    lo, hi = plan.bounds(t)
+    for row, (title, w) in enumerate(runs.items()):
+        for a, name in enumerate("xy"):
+            axis = ax[row, a]
+            axis.fill_between(t, lo[:, a], hi[:, a], color="0.85", label="foot box")
+            axis.plot(w.t, w.zmp[:, a], "r", lw=1, label="ZMP")
+            axis.plot(w.t, w.com[:, a], "b", lw=1, label="CoM")
+            axis.set_ylim(lo[:, a].min() - 0.3, hi[:, a].max() + 0.3)
+            axis.set_ylabel(f"{name}, m")
+            axis.set_title(f"{title} ({'bounded' if w.ok else 'diverged'})", fontsize=9)
+        ax[row, 0].legend(fontsize=7, loc="upper left")
+    for a in range(2):
+        ax[-1, a].set_xlabel("time, s")
+    fig.tight_layout()
+    fig.savefig(RESULTS / "ismpc_fig42.png", dpi=80)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter walk, coarser grids (same keys)")
+    ns = parser.parse_args()
+    plan = default_plan(n_steps=6 if ns.quick else 20)
+    forms = {}
+    for form in ("sparse", "condensed"):
+        mpc = ISMPC(plan=plan, horizon=2.0, form=form)
+        w = walk(mpc)
+        forms[form] = {**mpc.stats.summary(), "walk_bounded": w.ok}
+    grid = [0.5, 1.0, 2.0, 4.0, 10.0] if ns.quick else [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0,
+                                                        10.0]
+    horizons = {"ismpc": min_horizon(lambda h: ISMPC(plan=plan, horizon=h), grid),
+                "standard": {f"{r:g}": min_horizon(lambda h, r=r: StandardMPC(plan=plan, horizon=h, jerk_weight=r),
+                                                   grid) for r in (RATIOS[:2] if ns.quick else RATIOS)}}
+    push_plan = default_plan(n_steps=6 if ns.quick else 10)
+    t5 = float(push_plan.times[5])
+    directions = {"+x": [1, 0], "-x": [-1, 0], "+y": [0, 1], "-y": [0, -1]}
+    phases = (("mid_single_support", t5 + 0.15), ("mid_double_support", t5 + 0.4))
+    pushes = {f"zmp_weight_{zw:g}": {phase: {d: largest_push(push_plan, t, np.array(v, float), zw)
+                                             for d, v in directions.items()} for phase, t in phases}
+              for zw in (0.0, 100.0)}
+    result = {"sparse": forms["sparse"], "condensed": forms["condensed"],
+              "speedup_p50": round(forms["condensed"]["p50_ms"] / forms["sparse"]["p50_ms"], 2),
+              "min_stable_horizon_s": horizons, "push_m_s": pushes,
+              "setup": {"dt_s": 0.01, "h_com_m": 0.6, "steps": len(plan.times) - 2, "tail": "anticipative",
+                        "horizon_grid_s": grid, "osqp_eps": 1e-4}}
+    if not ns.quick:
+        std_h = next((h for h in horizons["standard"].values() if h is not None), None)
+        runs = {"IS-MPC, 2 s horizon": walk(ISMPC(plan=plan, horizon=2.0)),
+                "standard MPC, 2 s horizon": walk(StandardMPC(plan=plan, horizon=2.0, jerk_weight=1e-6))}
+        if std_h is not None:
+            runs[f"standard MPC, {std_h:g} s horizon"] = walk(StandardMPC(plan=plan, horizon=std_h, jerk_weight=1e-6))
+        plot(plan, runs)
+    finish("ismpc_solve", result, ns.quick)
+
+
+if __name__ == "__main__":
+    main()

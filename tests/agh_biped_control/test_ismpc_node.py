@@ -1,0 +1,51 @@
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PoseStamped
+from nav_msgs.msg import Path
+
+from biped_msgs_py import topics
+from biped_msgs_py.diagnostics import latest_value
+from biped_msgs_py.stamps import to_time
+
+
+def footstep_path(points, times):
+    path = Path()
+    path.header.frame_id = "odom"
+    for (x, y), t in zip(points, times, strict=True):
+        ps = PoseStamped()
+        ps.header.stamp, ps.header.frame_id = to_time(t), "odom"
+        ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+        ps.pose.orientation.w = 1.0
+        path.poses.append(ps)
+    return path
+
+
+def test_planner_walks_the_default_plan_and_survives_bad_plans(ros, start_node):
+    start_node("agh_biped_control.nodes.ismpc_planner", n_steps=10, t_start=3.0)  # long enough to be seen
+    probe = ros.node()
+    com, zmp, plans, diag = [], [], [], []
+    probe.create_subscription(PointStamped, "/com_reference", com.append, 1000)
+    probe.create_subscription(PointStamped, "/zmp_reference", zmp.append, 1000)
+    probe.create_subscription(Path, "/zmp_plan", plans.append, 10)
+    probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diag.append, 100)
+    pub = probe.create_publisher(Path, "/footsteps", 10)
+    ros.wait_for(lambda: len(zmp) > 0, what="ZMP reference")
+    ros.wait_for(lambda: zmp[-1].point.x > 0.25, timeout=20.0, what="the ZMP walking the default plan forward")
+    assert com[-1].header.frame_id == "odom" and abs(com[-1].point.z - 0.6) < 1e-9
+    assert len(plans[-1].poses) == 201  # 2 s at 0.01 s, from now on
+    ys = [m.point.y for m in zmp]
+    assert max(ys) > 0.04 and min(ys) < -0.04  # side to side over the feet
+    ros.wait_for(lambda: latest_value(diag, "failures", "ismpc_planner") is not None, what="diagnostics")
+    assert latest_value(diag, "failures", "ismpc_planner") == "0", diag[-1]
+
+    pub.publish(footstep_path([(0, 0), (0, 0.1)], [0.0, 1.0]))  # too short: refused whole
+    ros.wait_for(lambda: latest_value(diag, "refused_plans", "ismpc_planner") == "1", what="refused plan reported")
+
+    now = probe.get_clock().now().nanoseconds * 1e-9  # same clock as the node (wall time)
+    far = [(5.0, -0.1), (5.0, 0.1), (5.1, -0.1), (5.1, 0.1)]  # 5 m away, starting now: cannot be reached
+    pub.publish(footstep_path(far, [now, now + 0.3, now + 0.8, now + 1.3]))
+    ros.wait_for(lambda: latest_value(diag, "failures", "ismpc_planner") not in (None, "0"), what="failures reported")
+    n = len(zmp)
+    time.sleep(0.5)
+    assert len(zmp) > n + 10  # still cycling after the failures
