@@ -4,8 +4,10 @@ One process, pure cores, the thesis' walk on the LIP (h_CoM 0.6 m, dt 0.01 s, a 
 which 0.3 s single support, 0.1 m square feet, 20 steps of 0.1 m, 0.2 m wide):
 
 - ``sparse`` / ``condensed``: every two-axis solve of an IS-MPC walk at a 2 s horizon (anticipative
-  tail), timed around OSQP's ``solve``; ``speedup_p50`` = condensed p50 / sparse p50, same run;
-- ``min_stable_horizon_s``: the shortest horizon on a grid up to 10 gait cycles (10 s) at which the
+  tail, the node's default cost: ZMP velocities + ``zmp_weight`` 100 x ZMP-to-centre), timed around
+  OSQP's ``solve``; ``speedup_p50`` = condensed p50 / sparse p50, same run; the same for the thesis'
+  cost alone (ZMP velocities only) under ``thesis_cost_zmp_weight_0``;
+- ``min_stable_horizon_s`` (the thesis' cost): the shortest horizon on a grid up to 10 gait cycles (10 s) at which the
   walk is bounded (every solve succeeds, ZMP in the box, CoM at rest over the final stance), for
   IS-MPC and for the standard MPC at several jerk/ZMP weight ratios (SI units: jerk in m/s^3, ZMP in
   m); ``null`` where none on the grid is;
@@ -79,11 +81,13 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="shorter walk, coarser grids (same keys)")
     ns = parser.parse_args()
     plan = default_plan(n_steps=6 if ns.quick else 20)
-    forms = {}
-    for form in ("sparse", "condensed"):
-        mpc = ISMPC(plan=plan, horizon=2.0, form=form)
-        w = walk(mpc)
-        forms[form] = {**mpc.stats.summary(), "walk_bounded": w.ok}
+    forms: dict[float, dict] = {}
+    for zw in (100.0, 0.0):
+        for form in ("sparse", "condensed"):
+            mpc = ISMPC(plan=plan, horizon=2.0, form=form, zmp_weight=zw)
+            w = walk(mpc)
+            forms.setdefault(zw, {})[form] = {**mpc.stats.summary(), "walk_bounded": w.ok}
+        forms[zw]["speedup_p50"] = round(forms[zw]["condensed"]["p50_ms"] / forms[zw]["sparse"]["p50_ms"], 2)
     grid = [0.5, 1.0, 2.0, 4.0, 10.0] if ns.quick else [0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0,
                                                         10.0]
     horizons = {"ismpc": min_horizon(lambda h: ISMPC(plan=plan, horizon=h), grid),
@@ -96,8 +100,7 @@ def main() -> None:
     pushes = {f"zmp_weight_{zw:g}": {phase: {d: largest_push(push_plan, t, np.array(v, float), zw)
                                              for d, v in directions.items()} for phase, t in phases}
               for zw in (0.0, 100.0)}
-    result = {"sparse": forms["sparse"], "condensed": forms["condensed"],
-              "speedup_p50": round(forms["condensed"]["p50_ms"] / forms["sparse"]["p50_ms"], 2),
+    result = {**forms[100.0], "thesis_cost_zmp_weight_0": forms[0.0],
               "min_stable_horizon_s": horizons, "push_m_s": pushes,
               "setup": {"dt_s": 0.01, "h_com_m": 0.6, "steps": len(plan.times) - 2, "tail": "anticipative",
                         "horizon_grid_s": grid, "osqp_eps": 1e-4}}
