@@ -34,6 +34,8 @@ setup(
             "mrac_controller = agh_biped_control.nodes.mrac_controller:main",
             "identify = agh_biped_control.identify:main",
             "ismpc_planner = agh_biped_control.nodes.ismpc_planner:main",
+            "train_walker = agh_biped_control.rl.train:main",
+            "ddpg_agent = agh_biped_control.nodes.ddpg_agent:main",
         ],
     },
 )

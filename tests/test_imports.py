@@ -73,6 +73,17 @@ ALLOWED = {
     "agh_biped_control.standard_mpc": {"osqp"},
     "agh_biped_control.lip_walk": {"osqp"},
     "agh_biped_control.nodes.ismpc_planner": {"rclpy", "osqp"},
+    "agh_biped_control.walker_env": {"pybullet"},
+    "agh_biped_control.rl.mlp": set(),
+    "agh_biped_control.rl.replay": set(),
+    "agh_biped_control.rl.agent": set(),
+    "agh_biped_control.rl.ddpg": set(),
+    "agh_biped_control.rl.td3": set(),
+    "agh_biped_control.rl.presets": set(),
+    "agh_biped_control.rl.curves": set(),
+    "agh_biped_control.rl.train": {"pybullet"},
+    "agh_biped_control.nodes.ddpg_agent": {"rclpy"},
+    "agh_biped_control.walker_layout": set(),
     "agh_biped_control": set(),
     # drivers never import pybullet, osqp or mcap: checked by the tables above
 }

@@ -1,0 +1,139 @@
+"""Node ``ddpg_agent``: a trained walking policy (DDPG or TD3 actor) driving the AGH biped.
+
+Loads ``actor`` (default: the committed ``config/walker_actor.npz``) and refuses to run, with a clear
+error, if its observation or action layout differs from :data:`~agh_biped_control.walker_layout.OBS_LAYOUT`
+/ ``ACT_LAYOUT``. Builds the observation from ``/joint_states`` and ``/odom`` (torso pitch from the
+orientation, its rate from the twist or, with ``use_imu``, from ``/imu``; ``x`` and ``z`` relative to the
+first odometry received, forward velocity in ``odom``), and publishes effort ``/joint_commands`` every
+``sample_time`` (default: the one the actor was trained at) on the node clock. Zero torque while an
+input is missing or older than ``stale_timeout``. Diagnostics at 1 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from agh_biped_control.rl.agent import load_actor
+from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT
+from biped_msgs_py import diagnostics, topics
+from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_state, to_joint_trajectory
+from biped_msgs_py.params import Param, declare_parameters
+from biped_msgs_py.resources import resolve_path
+from biped_msgs_py.robots import AGH
+from biped_msgs_py.spin import spin_node
+
+
+def pitch_of(q) -> float:
+    """Pitch (rad, about y) of a quaternion message."""
+    return math.asin(max(-1.0, min(1.0, 2.0 * (q.w * q.y - q.z * q.x))))
+
+
+class DdpgAgent(Node):
+    """Wires a trained actor to ROS."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("ddpg_agent", **kwargs)
+        p = declare_parameters(self, [
+            Param("actor", "package://agh_biped_control/config/walker_actor.npz", "Trained actor (.npz)",
+                  read_only=True),
+            Param("sample_time", 0.0, "Control period in s (0: the actor's own)", 0.0, 1.0, read_only=True),
+            Param("stale_timeout", 0.1, "Inputs older than this give zero torque, s", 0.005, 10.0),
+            Param("use_imu", False, "Take the pitch rate from /imu instead of /odom", read_only=True),
+        ])
+        self.p = p
+        self.net, meta = load_actor(resolve_path(p["actor"]))
+        if tuple(meta.get("obs_layout", ())) != OBS_LAYOUT or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
+            raise SystemExit(f"ddpg_agent: {p['actor']} was trained with observation {meta.get('obs_layout')} and "
+                             f"action {meta.get('act_layout')}; this node builds {list(OBS_LAYOUT)} -> "
+                             f"{list(ACT_LAYOUT)}. Refusing to run.")
+        self.limit = np.asarray(meta["torque_limit"], dtype=float)
+        self.ts = p["sample_time"] or float(meta["sample_time"])
+        self.joints: JointVector | None = None
+        self.odom: Odometry | None = None
+        self.imu_rate: float | None = None
+        self.stamp = {"joints": -math.inf, "odom": -math.inf, "imu": -math.inf}
+        self.origin: tuple[float, float] | None = None
+        self.stale = self.refused = self.cycles = 0
+        self.pub = self.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, topics.STATE_QOS)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.STATE_QOS)
+        if p["use_imu"]:
+            self.create_subscription(Imu, topics.IMU, self._on_imu, topics.STATE_QOS)
+        self.create_timer(self.ts, self._tick)
+        self.create_timer(1.0, self._diagnostics)
+        self.get_logger().info(f"{meta.get('algo', '?')} actor {p['actor']}, {1.0 / self.ts:.0f} Hz")
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            self.joints = from_joint_state(msg, AGH)
+        except JointMessageError as exc:
+            self.refused += 1
+            self.get_logger().error(f"refused /joint_states: {exc}", throttle_duration_sec=1.0)
+            return
+        self.stamp["joints"] = self._now()
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self.odom = msg
+        if self.origin is None:
+            self.origin = (msg.pose.pose.position.x, msg.pose.pose.position.z)
+        self.stamp["odom"] = self._now()
+
+    def _on_imu(self, msg: Imu) -> None:
+        self.imu_rate = msg.angular_velocity.y
+        self.stamp["imu"] = self._now()
+
+    def observation(self) -> np.ndarray | None:
+        """The policy's input, or None while an input is missing or stale."""
+        now, needed = self._now(), ["joints", "odom"] + (["imu"] if self.p["use_imu"] else [])
+        if any(now - self.stamp[k] > self.p["stale_timeout"] for k in needed) or self.joints is None:
+            return None
+        o = self.odom
+        pitch = pitch_of(o.pose.pose.orientation)
+        rate = self.imu_rate if self.p["use_imu"] else o.twist.twist.angular.y
+        v = o.twist.twist.linear  # in base_link: rotate into odom
+        vx = math.cos(pitch) * v.x + math.sin(pitch) * v.z
+        q = self.joints.ordered("position", AGH.joint_names)
+        qd = self.joints.ordered("velocity", AGH.joint_names, fill=0.0) if self.joints.velocity is not None \
+            else np.zeros(4)
+        x, z = o.pose.pose.position.x - self.origin[0], o.pose.pose.position.z - self.origin[1]
+        obs = np.array([pitch, rate, x, z, vx, *q, *qd], dtype=np.float32)
+        return obs if np.all(np.isfinite(obs)) else None
+
+    def _tick(self) -> None:
+        obs = self.observation()
+        if obs is None:
+            self.stale += 1
+            effort = np.zeros(4)
+        else:
+            effort = np.clip(self.net(obs[None, :])[0], -1.0, 1.0) * self.limit
+            self.cycles += 1
+        self.pub.publish(to_joint_trajectory(JointVector(AGH.joint_names, effort=effort)))
+
+    def _diagnostics(self) -> None:
+        level = diagnostics.OK if self.cycles and not self.refused else diagnostics.WARN
+        values = {"policy_cycles": self.cycles, "stale_cycles": self.stale, "refused_inputs": self.refused,
+                  "sample_time_s": self.ts}
+        self.pub_diag.publish(diagnostics.diagnostic_array(
+            self.get_clock().now().to_msg(),
+            diagnostics.status("ddpg_agent", level, "ok" if level == diagnostics.OK else "inputs missing or stale",
+                               values)))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    spin_node(DdpgAgent, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,36 @@
+"""Training presets: the thesis' DDPG set-up, and the TD3 set-up that walks.
+
+Each preset is a plain dict of :class:`~agh_biped_control.rl.train.TrainConfig` fields; the command
+line overrides any of them. What differs, and why (measured in ``benchmarks/walker_learning.py``):
+
+- ``thesis`` (DDPG): actor/critic 400-300, Adam 1e-4/1e-3, tau 1e-3, OU noise sigma 0.3 theta 0.1,
+  Table 5.1 rewards with the torque change in N m, the time limit treated as terminal (as a
+  Simulink ``isdone`` does), learning from the first step;
+- ``walk`` (TD3): twin critics 256-256, Adam 3e-4, tau 5e-3, Gaussian noise 0.1, 10k uniform random
+  steps first; an alive bonus that dominates early (``k_t = Tf / Ts``: +1 per step) so balancing is
+  learnt before speed; the torque change penalised as a fraction of the limit (in N m, ``k_u = 2``
+  costs more than any forward progress can earn); falls terminal, the time limit not (the critic
+  keeps bootstrapping across it); Ts = 0.02 s; actions scaled to 40 % of the 35 N m (14 N m is
+  more than standing and stepping need; at full scale random and noisy torques throw the 6 kg torso
+  over within 0.1-0.2 s, and in a 30k-step pilot only the 40 % run learnt to balance: it survived all
+  five 15 s evaluations at 30k steps, the full-scale run none).
+"""
+
+from __future__ import annotations
+
+__all__ = ["PRESETS"]
+
+PRESETS: dict[str, dict] = {
+    "thesis": {
+        "algo": "ddpg", "hidden": (400, 300), "actor_lr": 1e-4, "critic_lr": 1e-3, "tau": 1e-3, "batch": 128,
+        "noise": "ou", "noise_sigma": 0.3, "noise_theta": 0.1, "start_steps": 0, "sample_time": 0.025,
+        "action_scale": 1.0, "k_vx": 5.0, "k_t": 25.0, "k_z": 50.0, "k_u": 2.0, "torque_change_unit": "nm",
+        "bootstrap_truncated": False,
+    },
+    "walk": {
+        "algo": "td3", "hidden": (256, 256), "actor_lr": 3e-4, "critic_lr": 3e-4, "tau": 5e-3, "batch": 256,
+        "noise": "gaussian", "noise_sigma": 0.1, "noise_theta": 0.0, "start_steps": 10_000, "sample_time": 0.02,
+        "action_scale": 0.4, "k_vx": 5.0, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5, "torque_change_unit": "normalised",
+        "bootstrap_truncated": True,
+    },
+}

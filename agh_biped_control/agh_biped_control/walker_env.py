@@ -1,0 +1,156 @@
+"""The thesis' learning task (ch. 5) on the simulated AGH planar biped, with the Gymnasium API.
+
+Observation (13, float32; :data:`OBS_LAYOUT`): torso pitch (rad) and pitch rate (rad/s), forward
+distance ``x`` and height change ``z`` of ``base_link`` since the episode started (m), forward velocity
+``v_x`` (m/s, ``odom`` frame), then hip and knee angles (rad) and rates (rad/s), left then right.
+Action (4, float32; :data:`ACT_LAYOUT`): joint torques in [-1, 1], scaled to the motors' 35 N m
+(times ``action_scale``, 1 by default).
+
+Reward per step (thesis eq. 5.6, Table 5.1): ``r = k_vx v_x + k_t Ts/Tf - k_z z^2 - k_u sum dT_i^2`` with
+``dT_i`` the change of joint i's torque since the previous step, in N m (``torque_change_unit="nm"``,
+the thesis) or as a fraction of the torque limit (``"normalised"``). Falls (|pitch| beyond
+``max_pitch`` or a height drop beyond ``max_drop``) are ``terminated``; the time limit ``episode_time``
+is ``truncated``. Each step holds the action for ``sample_time`` s (25 physics steps at 1 kHz by
+default). Deterministic given the seed passed to :meth:`reset`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT
+from biped_msgs_py.convert import JointVector
+from biped_msgs_py.robots import AGH
+from biped_sim_bridge.world import BipedWorld
+
+__all__ = ["ACT_LAYOUT", "OBS_LAYOUT", "RewardWeights", "WalkerEnv"]
+
+
+
+@dataclass
+class RewardWeights:
+    """Reward weights (thesis Table 5.1) and the unit of the torque change."""
+
+    k_vx: float = 5.0
+    k_t: float = 25.0
+    k_z: float = 50.0
+    k_u: float = 2.0
+    torque_change_unit: str = "nm"  # "nm" (thesis) or "normalised" (fraction of the torque limit)
+
+    def __post_init__(self) -> None:
+        if self.torque_change_unit not in ("nm", "normalised"):
+            raise ValueError("torque_change_unit must be 'nm' or 'normalised'")
+
+
+class WalkerEnv(gym.Env):
+    """The AGH walker.
+
+    Parameters
+    ----------
+    sample_time
+        Control period Ts in s (a whole number of physics steps).
+    episode_time
+        Episode length Tf in s (then ``truncated``).
+    reward
+        :class:`RewardWeights`.
+    max_pitch
+        Largest admissible |torso pitch| in rad.
+    max_drop
+        Largest admissible drop of ``base_link`` below its start height in m.
+    start_pose
+        Joint angles at reset in rad (default: the thesis' left leg straight, right leg bent).
+    init_noise
+        Standard deviation of the seeded perturbation of the start pose in rad.
+    action_scale
+        Fraction of the motors' torque limit that an action of 1 asks for.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, *, sample_time: float = 0.025, episode_time: float = 15.0,
+                 reward: RewardWeights | None = None, max_pitch: float = 0.8, max_drop: float = 0.15,
+                 start_pose: dict[str, float] | None = None, init_noise: float = 0.01,
+                 action_scale: float = 1.0) -> None:
+        if not 0.0 < action_scale <= 1.0:
+            raise ValueError("action_scale must be in (0, 1]")
+        self.world = BipedWorld(robot="agh", seed=0)
+        self.substeps = max(1, int(round(sample_time * self.world.physics_rate)))
+        self.sample_time = self.substeps * self.world.dt
+        self.episode_time, self.max_pitch, self.max_drop = episode_time, max_pitch, max_drop
+        self.reward_weights = reward or RewardWeights()
+        self.start_pose = dict(start_pose or AGH.start_pose)
+        self.init_noise = init_noise
+        self.limit = AGH.effort_limit.astype(float) * action_scale
+        self.action_scale = action_scale
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(OBS_LAYOUT),), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (len(ACT_LAYOUT),), np.float32)
+        w = self.world
+        self._rails = [int(j) for j in w.rail_ids]  # rail_x, rail_z, torso_pitch
+        self._joints = [int(j) for j in w.joint_ids]
+        self._origin = np.zeros(2)
+        self._torque = np.zeros(4)
+        self._t = 0.0
+
+    def config(self) -> dict:
+        """The settings, for checkpoints and logs."""
+        return {"sample_time": self.sample_time, "episode_time": self.episode_time, "max_pitch": self.max_pitch,
+                "max_drop": self.max_drop, "start_pose": self.start_pose, "init_noise": self.init_noise,
+                "action_scale": self.action_scale, "reward": asdict(self.reward_weights),
+                "obs_layout": list(OBS_LAYOUT), "act_layout": list(ACT_LAYOUT)}
+
+    # --- Gymnasium API -----------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        """Start pose (seeded perturbation), held until the first step; returns ``(obs, info)``."""
+        super().reset(seed=seed)
+        w = self.world
+        w.rng = np.random.default_rng(int(self.np_random.integers(2 ** 31)))
+        w.reset()
+        pb = w.pb
+        q0 = np.array([self.start_pose[n] for n in AGH.joint_names]) + w.rng.normal(0.0, self.init_noise, 4)
+        q0 = np.clip(q0, AGH.lower, AGH.upper)
+        for jid, q in zip(self._joints, q0, strict=True):
+            pb.resetJointState(w.body, jid, float(q), 0.0)
+        w.motors.reset(q0, w.rng)
+        w.belt.reset(q0[w.knee])
+        pb.resetJointState(w.body, self._rails[1], pb.getJointState(w.body, self._rails[1])[0] - w._lowest_sole(), 0.0)
+        rails = pb.getJointStates(w.body, self._rails)
+        self._origin = np.array([rails[0][0], rails[1][0]])
+        self._torque = np.zeros(4)
+        self._t = 0.0
+        return self._observe(), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """Hold the torques ``action`` (in [-1, 1]) for ``sample_time``; the Gymnasium 5-tuple."""
+        a = np.clip(np.nan_to_num(np.asarray(action, dtype=float), nan=0.0), -1.0, 1.0)
+        torque = a * self.limit
+        w = self.world
+        w.apply_command(JointVector(AGH.joint_names, effort=torque))
+        w.step(self.substeps)
+        self._t += self.sample_time
+        obs = self._observe()
+        rw = self.reward_weights
+        d_torque = (torque - self._torque) / (self.limit if rw.torque_change_unit == "normalised" else 1.0)
+        self._torque = torque
+        pitch, z, vx = float(obs[0]), float(obs[3]), float(obs[4])
+        reward = (rw.k_vx * vx + rw.k_t * self.sample_time / self.episode_time - rw.k_z * z * z
+                  - rw.k_u * float(d_torque @ d_torque))
+        fell = abs(pitch) > self.max_pitch or -z > self.max_drop or not np.all(np.isfinite(obs))
+        truncated = not fell and self._t >= self.episode_time - 1e-9
+        info = {"x": float(obs[2]), "time": self._t, "fell": fell}
+        return np.nan_to_num(obs), float(reward), bool(fell), bool(truncated), info
+
+    def close(self) -> None:
+        """Release the simulation."""
+        self.world.close()
+
+    # --- observation ---------------------------------------------------------------------------
+    def _observe(self) -> np.ndarray:
+        w = self.world
+        rails = w.pb.getJointStates(w.body, self._rails)
+        js = w.joint_vector()
+        (x, vx), (z, _), (pitch, pitch_rate) = ((s[0], s[1]) for s in rails)
+        return np.array([pitch, pitch_rate, x - self._origin[0], z - self._origin[1], vx, *js.position,
+                         *js.velocity], dtype=np.float32)

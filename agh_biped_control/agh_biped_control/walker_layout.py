@@ -1,0 +1,16 @@
+"""The walker's observation and action layout, shared by the environment, checkpoints and ``ddpg_agent``.
+
+Kept apart from :mod:`agh_biped_control.walker_env` so the policy node needs no simulator.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ACT_LAYOUT", "OBS_LAYOUT"]
+
+OBS_LAYOUT = ("torso_pitch", "torso_pitch_rate", "x", "z", "v_x", "l_hip", "l_knee", "r_hip", "r_knee",
+              "l_hip_rate", "l_knee_rate", "r_hip_rate", "r_knee_rate")
+"""Torso pitch (rad) and rate (rad/s), distance and height change since the start (m), forward
+velocity in ``odom`` (m/s), hip/knee angles (rad) then rates (rad/s), left leg first."""
+
+ACT_LAYOUT = ("l_hip_effort", "l_knee_effort", "r_hip_effort", "r_knee_effort")
+"""Joint torques in [-1, 1] of the (scaled) motor limit."""

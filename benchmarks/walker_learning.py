@@ -1,0 +1,91 @@
+"""DDPG (the thesis' settings) and TD3 (the ``walk`` preset) learning to walk the simulated AGH biped.
+
+Seeds run in parallel, one process per core, single-threaded BLAS; each run trains up to ``--steps``
+environment steps or ``--minutes`` of wall time, whichever comes first, then evaluates its last
+policy without noise on 5 fixed-seed episodes. Runs are folders under ``out/walker_learning/`` and
+resume from their checkpoints, so a killed benchmark continues where it stopped. Prints JSON keyed
+``ddpg`` and ``td3``, each a list of ``{"steps_to_first_full_episode", "wall_s", "eval_distance_m":
+[5 values], "eval_survived": k}``. Goal: in at least 2 of 3 TD3 seeds, 4 of 5 evaluation episodes
+last 15 s and travel >= 3 m (stretch 5 m).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = "1"
+
+import argparse  # noqa: E402
+import multiprocessing as mp  # noqa: E402
+import shutil  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from _common import REPO, RESULTS, finish, ros_environment  # noqa: E402
+
+ros_environment()
+
+from agh_biped_control.rl.presets import PRESETS  # noqa: E402
+from agh_biped_control.rl.train import TrainConfig, Trainer, evaluate  # noqa: E402
+
+OUT = REPO / "out" / "walker_learning"
+
+
+def job(args: tuple[str, int, int, float, bool]) -> dict:
+    preset, seed, steps, minutes, quick = args
+    cfg = TrainConfig(**{**PRESETS[preset], "seed": seed, "steps": steps, "max_wall_s": minutes * 60.0,
+                         "eval_every": 1000 if quick else 25_000, "checkpoint_s": 120.0})
+    if quick:
+        cfg.start_steps = min(cfg.start_steps, steps // 2)
+    folder = OUT / ("quick" if quick else "full") / f"{cfg.algo}_seed{seed}"
+    trainer = Trainer(cfg, folder, resume=True, log=lambda *_: None)
+    try:
+        res = trainer.run()
+        final = evaluate(trainer.agent, trainer.eval_env, 5)
+        trainer.agent.save_actor(folder / "actor_final.npz", {
+            "obs_layout": trainer.env.config()["obs_layout"], "act_layout": trainer.env.config()["act_layout"],
+            "sample_time": trainer.env.sample_time, "torque_limit": trainer.env.limit.tolist()})
+    finally:
+        trainer.close()
+    return {"seed": seed, "steps": res["steps"], "steps_to_first_full_episode": res["steps_to_first_full_episode"],
+            "wall_s": res["wall_s"], "eval_distance_m": final["distances_m"], "eval_survived": final["survived"],
+            "run": str(folder.relative_to(REPO))}
+
+
+def meets(run: dict, metres: float) -> bool:
+    return sum(s >= metres for s in run["eval_distance_m"]) >= 4 and run["eval_survived"] >= 4
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="3,000 steps per run (same keys)")
+    parser.add_argument("--steps", type=int, default=300_000)
+    parser.add_argument("--minutes", type=float, default=60.0)
+    parser.add_argument("--td3-seeds", type=int, default=3)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ns = parser.parse_args()
+    steps = 3000 if ns.quick else ns.steps
+    if ns.quick:
+        shutil.rmtree(OUT / "quick", ignore_errors=True)  # a quick run always starts afresh
+    jobs = [("walk", s, steps, ns.minutes, ns.quick) for s in range(ns.td3_seeds)] + [("thesis", 0, steps, ns.minutes,
+                                                                                      ns.quick)]
+    with mp.get_context("spawn").Pool(min(ns.workers, len(jobs))) as pool:
+        runs = pool.map(job, jobs, chunksize=1)
+    td3, ddpg = runs[:-1], runs[-1:]
+    result = {"ddpg": ddpg, "td3": td3,
+              "goal": {"td3_seeds_meeting_3m": sum(meets(r, 3.0) for r in td3),
+                       "td3_seeds_meeting_5m": sum(meets(r, 5.0) for r in td3),
+                       "targets": "4 of 5 eval episodes last 15 s and travel >= 3 m, in >= 2 of 3 TD3 seeds"},
+              "settings": {"steps": steps, "minutes": ns.minutes, "workers": ns.workers,
+                           "presets": {"ddpg": "thesis", "td3": "walk"}}}
+    if not ns.quick:
+        best = max(td3, key=lambda r: (r["eval_survived"], sorted(r["eval_distance_m"])[1]))
+        shutil.copy(REPO / best["run"] / "actor_final.npz", RESULTS / "walker_actor_best.npz")
+        for r in runs:
+            curves = REPO / r["run"] / "curves.png"
+            if curves.exists():
+                shutil.copy(curves, RESULTS / f"walker_curves_{Path(r['run']).name}.png")
+    finish("walker_learning", result, ns.quick)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+import subprocess
+import sys
+import time
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from agh_biped_control.rl.td3 import TD3
+from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT
+from biped_msgs_py import topics
+from biped_msgs_py.convert import JointVector, to_joint_state
+from biped_msgs_py.robots import AGH
+
+LAYOUT = {"obs_layout": list(OBS_LAYOUT), "act_layout": list(ACT_LAYOUT), "sample_time": 0.02,
+          "torque_limit": [14.0] * 4}
+
+
+def small_actor(path, layout=LAYOUT):
+    agent = TD3(obs_dim=13, act_dim=4, seed=2, hidden=(8, 8), buffer=10)
+    for p in agent.actor.params:  # make the outputs clearly non-zero
+        p *= 30.0
+    agent.save_actor(path, layout)
+    return agent
+
+
+def test_policy_commands_torques_and_goes_limp_on_stale_inputs(ros, start_node, tmp_path):
+    agent = small_actor(tmp_path / "actor.npz")
+    start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "actor.npz"), stale_timeout=0.2)
+    probe = ros.node()
+    cmds = []
+    probe.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, cmds.append, 500)
+    pub_js = probe.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
+    pub_odom = probe.create_publisher(Odometry, topics.ODOM, topics.STATE_QOS)
+    ros.wait_for(lambda: pub_js.get_subscription_count() > 0 and pub_odom.get_subscription_count() > 0)
+    q = [0.1, 0.2, -0.3, 0.7]
+    js = to_joint_state(JointVector(AGH.joint_names, q, [0.0] * 4))
+    odom = Odometry()
+    odom.pose.pose.orientation.w = 1.0
+    t_end = time.monotonic() + 1.5
+    while time.monotonic() < t_end:
+        pub_js.publish(js)
+        pub_odom.publish(odom)
+        time.sleep(0.01)
+    obs = np.array([0, 0, 0, 0, 0, *q, 0, 0, 0, 0], dtype=np.float32)
+    expected = np.clip(agent.act(obs), -1, 1) * 14.0
+    ros.wait_for(lambda: cmds and any(c.points[0].effort[0] != 0.0 for c in cmds), what="policy torques")
+    live = [c for c in cmds if any(c.points[0].effort)]
+    np.testing.assert_allclose(live[-1].points[0].effort, expected, rtol=1e-4, atol=1e-4)
+    assert list(live[-1].joint_names) == list(AGH.joint_names)
+    n = len(cmds)
+    ros.wait_for(lambda: len(cmds) > n + 10 and not any(cmds[-1].points[0].effort), what="zero torque when stale")
+
+
+def test_an_actor_with_another_layout_is_refused(tmp_path, ros_env):
+    small_actor(tmp_path / "other.npz", {**LAYOUT, "obs_layout": list(OBS_LAYOUT[:-1]) + ["imu_yaw"]})
+    out = subprocess.run([sys.executable, "-m", "agh_biped_control.nodes.ddpg_agent", "--ros-args", "-p",
+                          f"actor:={tmp_path / 'other.npz'}"], env=ros_env, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode != 0
+    assert "Refusing to run" in out.stdout + out.stderr

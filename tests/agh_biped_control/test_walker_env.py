@@ -1,0 +1,70 @@
+import warnings
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from agh_biped_control.walker_env import OBS_LAYOUT, RewardWeights, WalkerEnv
+
+
+@pytest.fixture
+def env():
+    e = WalkerEnv()
+    yield e
+    e.close()
+
+
+def test_gymnasium_check_env_passes(env):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the unbounded observation box is reported as a warning only
+        check_env(env, skip_render_check=True)
+    assert env.observation_space.shape == (13,) and len(OBS_LAYOUT) == 13
+    assert env.action_space.shape == (4,)
+
+
+def test_reset_is_the_thesis_start_and_deterministic_for_a_seed(env):
+    obs, _ = env.reset(seed=4)
+    np.testing.assert_allclose(obs[5:9], [0.0, 0.0, -0.4, 0.8], atol=0.05)  # left straight, right bent
+    np.testing.assert_allclose(obs[:5], 0.0, atol=1e-6)  # upright, at the origin, at rest
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.3, 0.3, (15, 4))
+    runs = []
+    for _ in range(2):
+        env.reset(seed=4)
+        runs.append([env.step(a)[0] for a in actions])
+    np.testing.assert_array_equal(np.array(runs[0]), np.array(runs[1]))
+
+
+def test_reward_is_the_thesis_formula(env):
+    env.reset(seed=0)
+    a = np.array([0.1, -0.2, 0.05, 0.3])
+    obs, r, *_ = env.step(a)
+    d_torque = a * 35.0  # from zero, in N m
+    expected = 5.0 * obs[4] + 25.0 * env.sample_time / 15.0 - 50.0 * obs[3] ** 2 - 2.0 * float(d_torque @ d_torque)
+    assert r == pytest.approx(expected, rel=1e-5)
+    assert env.sample_time == pytest.approx(0.025)
+
+
+def test_a_fall_terminates_and_the_time_limit_truncates():
+    e = WalkerEnv(episode_time=0.2)
+    try:
+        e.reset(seed=0)
+        for _ in range(8):  # 0.2 s of a motionless robot: too short to fall
+            _, _, term, trunc, info = e.step(np.zeros(4))
+        assert trunc and not term
+        e.episode_time = 30.0
+        e.reset(seed=0)
+        for _ in range(400):
+            _, _, term, trunc, info = e.step(np.array([1.0, -1.0, -1.0, 1.0]))  # throws itself over
+            if term:
+                break
+        assert term and not trunc and info["fell"]
+    finally:
+        e.close()
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError):
+        RewardWeights(torque_change_unit="kg")
+    with pytest.raises(ValueError):
+        WalkerEnv(action_scale=0.0)
