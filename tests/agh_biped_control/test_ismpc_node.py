@@ -2,7 +2,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 
 from biped_msgs_py import topics
 from biped_msgs_py.diagnostics import latest_value
@@ -49,3 +49,21 @@ def test_planner_walks_the_default_plan_and_survives_bad_plans(ros, start_node):
     n = len(zmp)
     time.sleep(0.5)
     assert len(zmp) > n + 10  # still cycling after the failures
+
+
+def test_closed_loop_replans_from_the_measured_com(ros, start_node):
+    start_node("agh_biped_control.nodes.ismpc_planner", closed_loop=True, t_start=3.0)
+    probe = ros.node()
+    com = []
+    probe.create_subscription(PointStamped, "/com_reference", com.append, 1000)
+    pub = probe.create_publisher(Odometry, topics.ODOM, topics.STATE_QOS)
+    ros.wait_for(lambda: pub.get_subscription_count() > 0 and com, what="planner up")
+    odom = Odometry()
+    odom.pose.pose.position.x, odom.pose.pose.position.y = 0.012, -0.008  # the robot is measured here
+    odom.pose.pose.orientation.w = 1.0
+    t_end = time.monotonic() + 1.0
+    while time.monotonic() < t_end:
+        pub.publish(odom)
+        time.sleep(0.01)
+    last = com[-1].point
+    assert abs(last.x - 0.012) < 0.003 and abs(last.y + 0.008) < 0.003  # one dt on from the measurement
