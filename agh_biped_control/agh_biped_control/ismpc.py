@@ -22,7 +22,6 @@ used, the failure counted and the warm start reset.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import osqp
@@ -30,14 +29,14 @@ import scipy.sparse as sp
 
 from agh_biped_control.footsteps import FootstepPlan
 from agh_biped_control.lip import lip_matrices, omega_of, stable_tail_weights
-from agh_biped_control.mpc_common import MpcResult, QpStats, solved
+from agh_biped_control.mpc_common import LinearMpc, MpcResult, QpStats
 
 __all__ = ["ISMPC", "TAILS"]
 
 TAILS = ("truncated", "periodic", "anticipative")
 
 
-class ISMPC:
+class ISMPC(LinearMpc):
     """The IS-MPC planner.
 
     Parameters
@@ -77,6 +76,7 @@ class ISMPC:
         # the anticipative tail: the box centre's velocity after the horizon, until it is negligible
         self.tail_n = int(math.ceil(20.0 / (w * dt)))
         self.tail_w = stable_tail_weights(w, dt, self.tail_n) * math.exp(-w * n * dt) / dt
+        self.input_scale = dt  # the solver's variables are the ZMP displacements dt u
         self._setup(eps)
         self.stats = QpStats()
         self.reset()
@@ -108,22 +108,11 @@ class ISMPC:
                           eps_abs=eps, eps_rel=eps, polishing=False, warm_starting=True, verbose=False,
                           max_iter=10000)
 
+    warm_shift = True
+
     def reset(self) -> None:
         """Forget the previous plan and the warm start; keep the statistics."""
-        self.previous: np.ndarray | None = None  # (2, n) ZMP velocities of the last good plan
-        self.shift = 0
-        self._x = self._y = None
-        self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
-
-    def _shifted(self, v: np.ndarray, per_axis: int) -> np.ndarray:
-        """Move each horizon-long block of a solution vector one step on (repeating the last entry)."""
-        out = v.reshape(2, per_axis).copy()
-        n = self.n
-        for start in range(0, per_axis - 1, n):
-            stop = min(start + n, per_axis - 1) if per_axis - start < n else start + n
-            block = out[:, start:stop]
-            block[:, :-1] = block[:, 1:].copy()
-        return out.ravel()
+        self._reset_solver()
 
     def _bounds(self, state: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n, dt = self.n, self.dt
@@ -164,39 +153,4 @@ class ISMPC:
         state = np.asarray(state, dtype=float).reshape(2, 3)
         lo, hi, q, _ = self._bounds(state, t)
         self.solver.update(q=q, l=lo, u=hi)
-        if self._x is not None:  # warm start from the last solution, moved one step along the horizon
-            self.solver.warm_start(x=self._x, y=self._y)
-        t0 = time.perf_counter()
-        res = self.solver.solve(raise_error=False)
-        ms = (time.perf_counter() - t0) * 1e3
-        ok = solved(res) and np.all(np.isfinite(res.x))
-        self.stats.add(ms, int(res.info.iter), ok)
-        if ok:
-            x = res.x.reshape(2, self.nv)
-            u = x[:, : self.n] / self.dt
-            self.previous, self.shift = u, 0
-            self._x, self._y = self._shifted(res.x, self.nv), self._shifted(res.y, self.rows)
-            status = "solved"
-        else:
-            status = str(res.info.status)
-            self._x = self._y = None
-            self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
-            self.shift += 1
-            if self.previous is not None and self.shift < self.n:
-                u = np.concatenate([self.previous[:, self.shift:], np.zeros((2, self.shift))], axis=1)
-            else:
-                u = np.zeros((2, self.n))
-        return MpcResult(ok=bool(ok), status=status, zmp_velocity=u[:, 0].copy(),
-                         com=self.predict(state, u), solve_ms=ms, iterations=int(res.info.iter))
-
-    def predict(self, state: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Predicted ``(n + 1, 2, 3)`` states (per axis ``x_c, xd_c, x_z``) under ZMP velocities ``u`` (2, n)."""
-        out = np.empty((self.n + 1, 2, 3))
-        out[0] = state
-        for j in range(self.n):
-            out[j + 1] = out[j] @ self.a.T + u[:, j, None] * self.b
-        return out
-
-    def advance(self, state: np.ndarray, zmp_velocity: np.ndarray) -> np.ndarray:
-        """The LIP one ``dt`` on: ``state`` (2, 3) under the ZMP velocity (2,) in m/s."""
-        return np.asarray(state) @ self.a.T + np.asarray(zmp_velocity)[:, None] * self.b
+        return self._solve(state)

@@ -1,13 +1,16 @@
-"""What the two gait MPCs share: the result of one cycle, solve statistics, the OSQP status check."""
+"""What the two gait MPCs share: one cycle's result, solve statistics, the OSQP status check, and the
+solve-or-fall-back cycle with the prediction of the LIP (:class:`LinearMpc`).
+"""
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import osqp
 
-__all__ = ["MpcResult", "QpStats", "solved"]
+__all__ = ["LinearMpc", "MpcResult", "QpStats", "solved"]
 
 
 def solved(result) -> bool:
@@ -66,3 +69,73 @@ class QpStats:
                 "max_ms": round(float(t.max()), 4),
                 "iters_mean": round(float(np.mean(self.iterations)) if self.iterations else 0.0, 2),
                 "failures": self.failures, "solves": len(self.times_ms)}
+
+
+class LinearMpc:
+    """Base of the two planners: per axis a 3-state linear model ``(a, b)`` over ``n`` steps, two axes.
+
+    Subclasses set ``a``, ``b``, ``n``, ``solver`` (OSQP, set up), ``nv`` and ``rows`` (variables and
+    constraint rows per axis), and ``input_scale`` (solver input variable / physical input), and
+    call :meth:`_solve` after updating the QP. ``warm_shift`` moves the last solution one step along
+    the horizon for the next warm start.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    n: int
+    nv: int
+    rows: int
+    input_scale: float = 1.0
+    warm_shift: bool = False
+
+    def _reset_solver(self) -> None:
+        self.previous: np.ndarray | None = None  # (2, n) inputs of the last good plan
+        self.shift = 0
+        self._x = self._y = None
+        self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
+
+    def _shifted(self, v: np.ndarray, per_axis: int) -> np.ndarray:
+        """Move each horizon-long block of a solution vector one step on (repeating its last entry)."""
+        out = v.reshape(2, per_axis).copy()
+        for start in range(0, per_axis - self.n + 1, self.n):
+            block = out[:, start:start + self.n]
+            block[:, :-1] = block[:, 1:].copy()
+        return out.ravel()
+
+    def _solve(self, state: np.ndarray) -> MpcResult:
+        """Solve; on failure count it, reset the warm start and fall back to the shifted previous plan."""
+        if self._x is not None:
+            self.solver.warm_start(x=self._x, y=self._y)
+        t0 = time.perf_counter()
+        res = self.solver.solve(raise_error=False)
+        ms = (time.perf_counter() - t0) * 1e3
+        ok = solved(res) and bool(np.all(np.isfinite(res.x)))
+        self.stats.add(ms, int(res.info.iter), ok)
+        if ok:
+            u = res.x.reshape(2, self.nv)[:, : self.n] / self.input_scale
+            self.previous, self.shift, status = u, 0, "solved"
+            if self.warm_shift:
+                self._x, self._y = self._shifted(res.x, self.nv), self._shifted(res.y, self.rows)
+        else:
+            status, shift = str(res.info.status), self.shift + 1
+            previous = self.previous
+            self._reset_solver()
+            self.previous, self.shift = previous, shift
+            if previous is not None and shift < self.n:
+                u = np.concatenate([previous[:, shift:], np.zeros((2, shift))], axis=1)
+            else:
+                u = np.zeros((2, self.n))
+        return MpcResult(ok=ok, status=status, zmp_velocity=u[:, 0].copy(), com=self.predict(state, u),
+                         solve_ms=ms, iterations=int(res.info.iter))
+
+    def predict(self, state: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Predicted ``(n + 1, 2, 3)`` states from ``state`` (2, 3) under the inputs ``u`` (2, n)."""
+        out = np.empty((self.n + 1, 2, 3))
+        out[0] = state
+        for j in range(self.n):
+            out[j + 1] = out[j] @ self.a.T + u[:, j, None] * self.b
+        return out
+
+    def advance(self, state: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The model one step on: ``state`` (2, 3) under the input ``u`` (2,)."""
+        return np.asarray(state) @ self.a.T + np.asarray(u)[:, None] * self.b

@@ -10,20 +10,18 @@ states and jerks are all variables, the dynamics equality rows. Same failure han
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import osqp
 import scipy.sparse as sp
 
 from agh_biped_control.footsteps import FootstepPlan
 from agh_biped_control.lip import jerk_matrices, omega_of
-from agh_biped_control.mpc_common import MpcResult, QpStats, solved
+from agh_biped_control.mpc_common import LinearMpc, MpcResult, QpStats
 
 __all__ = ["StandardMPC"]
 
 
-class StandardMPC:
+class StandardMPC(LinearMpc):
     """Wieber's linear MPC on the CoM jerk.
 
     Parameters
@@ -62,6 +60,7 @@ class StandardMPC:
         p_axis = sp.block_diag([rv * scale * sp.eye(n),
                                 sp.kron(sp.eye(n), sp.csr_matrix(zmp_weight * scale * np.outer(self.zr, self.zr)))])
         self.q_scale = zmp_weight * scale
+        self.input_scale = dt ** 3  # the solver's variables are dt^3 jerk
         self.nv, self.rows = 4 * n, axis.shape[0]
         self.P = sp.block_diag([p_axis, p_axis], format="csc")
         self.A = sp.block_diag([axis, axis], format="csc")
@@ -74,9 +73,7 @@ class StandardMPC:
 
     def reset(self) -> None:
         """Forget the previous plan and the warm start."""
-        self.previous: np.ndarray | None = None
-        self.shift = 0
-        self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
+        self._reset_solver()
 
     def step(self, state: np.ndarray, t: float) -> MpcResult:
         """Solve at ``t`` from ``state`` (2, 3): per axis ``(x_c, xd_c, xdd_c)``; the input is the jerk."""
@@ -93,37 +90,7 @@ class StandardMPC:
             u_all.append(np.concatenate([rhs, hi[:, ax]]))
             q_all.append(np.concatenate([np.zeros(n), np.kron(-self.q_scale * centre[:, ax], self.zr)]))
         self.solver.update(q=np.concatenate(q_all), l=np.concatenate(l_all), u=np.concatenate(u_all))
-        t0 = time.perf_counter()
-        res = self.solver.solve(raise_error=False)
-        ms = (time.perf_counter() - t0) * 1e3
-        ok = solved(res) and np.all(np.isfinite(res.x))
-        self.stats.add(ms, int(res.info.iter), ok)
-        if ok:
-            jerk = res.x.reshape(2, self.nv)[:, :n] / self.dt ** 3
-            self.previous, self.shift = jerk, 0
-            status = "solved"
-        else:
-            status = str(res.info.status)
-            self.solver.warm_start(x=np.zeros(2 * self.nv), y=np.zeros(2 * self.rows))
-            self.shift += 1
-            if self.previous is not None and self.shift < n:
-                jerk = np.concatenate([self.previous[:, self.shift:], np.zeros((2, self.shift))], axis=1)
-            else:
-                jerk = np.zeros((2, n))
-        return MpcResult(ok=bool(ok), status=status, zmp_velocity=jerk[:, 0].copy(),
-                         com=self.predict(state, jerk), solve_ms=ms, iterations=int(res.info.iter))
-
-    def predict(self, state: np.ndarray, jerk: np.ndarray) -> np.ndarray:
-        """Predicted ``(n + 1, 2, 3)`` states under ``jerk`` (2, n) in m/s^3."""
-        out = np.empty((self.n + 1, 2, 3))
-        out[0] = state
-        for j in range(self.n):
-            out[j + 1] = out[j] @ self.a.T + jerk[:, j, None] * self.b
-        return out
-
-    def advance(self, state: np.ndarray, jerk: np.ndarray) -> np.ndarray:
-        """The CoM one ``dt`` on under ``jerk`` (2,) in m/s^3."""
-        return np.asarray(state) @ self.a.T + np.asarray(jerk)[:, None] * self.b
+        return self._solve(state)
 
     def zmp(self, state: np.ndarray) -> np.ndarray:
         """ZMP (2,) in m of ``state`` (2, 3)."""

@@ -10,8 +10,8 @@ DT = 0.001
 J0 = 0.05  # kg m^2: a leg link about its joint
 
 
-def run(ctrl, inertia, seconds=12.0, damping=0.1):
-    """A joint J qdd = tau - b qd tracking a two-sine reference; RMSE to y_m = G r over the second half."""
+def run(ctrl, inertia, seconds=12.0, damping=0.1, mgl=0.0):
+    """A joint J qdd = tau - b qd - mgl sin q tracking a two-sine reference; RMSE to y_m = G r, second half."""
     n = int(seconds / DT)
     t = np.arange(n) * DT
     r = 0.4 * np.sin(2 * np.pi * t) + 0.2 * np.sin(2 * np.pi * 2.3 * t)
@@ -20,7 +20,7 @@ def run(ctrl, inertia, seconds=12.0, damping=0.1):
     err = np.empty(n)
     for k in range(n):
         tau = ctrl.step(r[k], y, yd) if isinstance(ctrl, MRAC) else ctrl.step(r[k], y, yd, DT)
-        yd += (tau - damping * yd) / inertia * DT
+        yd += (tau - damping * yd - mgl * math.sin(y)) / inertia * DT
         y += yd * DT
         err[k] = y - model.step(r[k])
     return float(np.sqrt(np.mean(err[n // 2:] ** 2)))
@@ -77,28 +77,12 @@ def test_unknown_variant_is_refused():
         MRAC(dt=DT, inner=nominal_pd(), variant="sliding")
 
 
-def run_with_gravity(ctrl, inertia, mgl, seconds=12.0):
-    """The joint of :func:`run` as a pendulum (``mgl sin y`` load); RMSE to y_m over the second half."""
-    n = int(seconds / DT)
-    t = np.arange(n) * DT
-    r = 0.4 * np.sin(2 * np.pi * t) + 0.2 * np.sin(2 * np.pi * 2.3 * t)
-    model = ReferenceModel(dt=DT)
-    y = yd = 0.0
-    err = np.empty(n)
-    for k in range(n):
-        tau = ctrl.step(r[k], y, yd)
-        yd += (tau - 0.1 * yd - mgl * math.sin(y)) / inertia * DT
-        y += yd * DT
-        err[k] = y - model.step(r[k])
-    return float(np.sqrt(np.mean(err[n // 2:] ** 2)))
-
-
 @pytest.mark.parametrize("payload", [0.5, 1.5])
 def test_adaptive_feedforward_learns_the_load_the_outer_gains_cannot(payload):
     inertia, mgl = J0 * payload, 1.0 * payload
     plain = MRAC(dt=DT, inner=nominal_pd(), gamma=10.0, variant="lyapunov")
     ff = MRAC(dt=DT, inner=nominal_pd(), gamma=10.0, variant="lyapunov", feedforward=True, gamma_ff=0.1, lam=50.0)
-    plain_rmse, ff_rmse = run_with_gravity(plain, inertia, mgl), run_with_gravity(ff, inertia, mgl)
+    plain_rmse, ff_rmse = run(plain, inertia, mgl=mgl), run(ff, inertia, mgl=mgl)
     assert ff.fallback is None and ff_rmse < 0.7 * plain_rmse
     assert np.all(np.abs(ff.w) <= ff.ff_bound) and np.any(ff.w != 0.0)
 
