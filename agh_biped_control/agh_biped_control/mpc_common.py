@@ -1,5 +1,7 @@
-"""What the two gait MPCs share: one cycle's result, solve statistics, the OSQP status check, and the
-solve-or-fall-back cycle with the prediction of the LIP (:class:`LinearMpc`).
+"""What the two gait MPCs share.
+
+One cycle's result, solve statistics, the OSQP status check, and the solve-or-fall-back cycle with
+the model's prediction (:class:`LinearMpc`).
 """
 
 from __future__ import annotations
