@@ -7,8 +7,10 @@ line overrides any of them. What differs, and why (measured in ``benchmarks/walk
   Table 5.1 rewards with the torque change in N m, the time limit treated as terminal (as a
   Simulink ``isdone`` does), learning from the first step;
 - ``walk`` (TD3): twin critics 256-256, Adam 3e-4, tau 5e-3, Gaussian noise 0.1, 10k uniform random
-  steps first; an alive bonus that dominates early (``k_t = Tf / Ts``: +1 per step) so balancing is
-  learnt before speed; the torque change penalised as a fraction of the limit (in N m, ``k_u = 2``
+  steps first; an alive bonus of +1 per step (``k_t = Tf / Ts``) and ``k_vx = 2`` with a discount of
+  0.995 (a 4 s horizon at Ts 0.02 s). With the thesis' ``k_vx = 5`` and 0.99 (a 2 s horizon) both
+  pilot seeds learnt to lunge about 0.9 m and fall within 2 s (150k steps): inside a 2 s horizon a
+  lunge at 1 m/s earns more than standing or a slow walk, the falls beyond it are discounted away; the torque change penalised as a fraction of the limit (in N m, ``k_u = 2``
   costs more than any forward progress can earn); falls terminal, the time limit not (the critic
   keeps bootstrapping across it); Ts = 0.02 s; actions scaled to 40 % of the 35 N m (14 N m is
   more than standing and stepping need; at full scale random and noisy torques throw the 6 kg torso
@@ -25,12 +27,12 @@ PRESETS: dict[str, dict] = {
         "algo": "ddpg", "hidden": (400, 300), "actor_lr": 1e-4, "critic_lr": 1e-3, "tau": 1e-3, "batch": 128,
         "noise": "ou", "noise_sigma": 0.3, "noise_theta": 0.1, "start_steps": 0, "sample_time": 0.025,
         "action_scale": 1.0, "k_vx": 5.0, "k_t": 25.0, "k_z": 50.0, "k_u": 2.0, "torque_change_unit": "nm",
-        "bootstrap_truncated": False,
+        "bootstrap_truncated": False, "gamma": 0.99,
     },
     "walk": {
         "algo": "td3", "hidden": (256, 256), "actor_lr": 3e-4, "critic_lr": 3e-4, "tau": 5e-3, "batch": 256,
         "noise": "gaussian", "noise_sigma": 0.1, "noise_theta": 0.0, "start_steps": 10_000, "sample_time": 0.02,
-        "action_scale": 0.4, "k_vx": 5.0, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5, "torque_change_unit": "normalised",
-        "bootstrap_truncated": True,
+        "action_scale": 0.4, "k_vx": 2.0, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5,
+        "torque_change_unit": "normalised", "bootstrap_truncated": True, "gamma": 0.995,
     },
 }

@@ -49,7 +49,7 @@ class TrainConfig:
     critic_lr: float = 3e-4
     tau: float = 5e-3
     batch: int = 256
-    gamma: float = 0.99
+    gamma: float = 0.995
     buffer: int = 1_000_000
     noise: str = "gaussian"
     noise_sigma: float = 0.1
@@ -58,7 +58,7 @@ class TrainConfig:
     sample_time: float = 0.02
     episode_time: float = 15.0
     action_scale: float = 0.4
-    k_vx: float = 5.0
+    k_vx: float = 2.0
     k_t: float = 750.0
     k_z: float = 50.0
     k_u: float = 0.5
