@@ -10,8 +10,9 @@ line overrides any of them. What differs, and why (measured in ``benchmarks/walk
   steps first; an alive bonus of +1 per step (``k_t = Tf / Ts``) and ``k_vx = 2`` with a discount of
   0.995 (a 4 s horizon at Ts 0.02 s). With the thesis' ``k_vx = 5`` and 0.99 (a 2 s horizon) both
   pilot seeds learnt to lunge about 0.9 m and fall within 2 s (150k steps): inside a 2 s horizon a
-  lunge at 1 m/s earns more than standing or a slow walk, the falls beyond it are discounted away; the torque change penalised as a fraction of the limit (in N m, ``k_u = 2``
-  costs more than any forward progress can earn); falls terminal, the time limit not (the critic
+  lunge at 1 m/s earns more than standing or a slow walk, the falls beyond it are discounted away;
+  the torque change penalised as a fraction of the limit (in N m, ``k_u = 2`` costs more than any
+  forward progress can earn); falls terminal, the time limit not (the critic
   keeps bootstrapping across it); Ts = 0.02 s; actions scaled to 40 % of the 35 N m (14 N m is
   more than standing and stepping need; at full scale random and noisy torques throw the 6 kg torso
   over within 0.1-0.2 s, and in a 30k-step pilot only the 40 % run learnt to balance: it survived all
