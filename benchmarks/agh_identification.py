@@ -27,8 +27,6 @@ from _common import REPO, finish, ros_environment
 
 ros_environment()
 
-from rclpy.serialization import serialize_message  # noqa: E402
-
 from agh_biped_control import identify  # noqa: E402
 from biped_msgs_py.convert import JointVector, to_joint_state, to_joint_trajectory  # noqa: E402
 from biped_msgs_py.record import BagWriter  # noqa: E402
@@ -51,11 +49,10 @@ def _bag(name: str) -> BagWriter:
 def _record(w: BipedWorld, bag: BagWriter, seconds: float, command=None) -> None:
     for _ in range(int(round(seconds / w.dt))):
         if command is not None:
-            bag.write("/joint_commands", serialize_message(to_joint_trajectory(command, to_time(w.time))),
-                      int(w.time * 1e9))
+            bag.write_message("/joint_commands", to_joint_trajectory(command, to_time(w.time)), int(w.time * 1e9))
         w.step()
         js = w.joint_vector()
-        bag.write("/joint_states", serialize_message(to_joint_state(js, to_time(w.time))), int(w.time * 1e9))
+        bag.write_message("/joint_states", to_joint_state(js, to_time(w.time)), int(w.time * 1e9))
 
 
 def leg_about_hip(w: BipedWorld) -> tuple[float, float]:

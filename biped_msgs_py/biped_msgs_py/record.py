@@ -57,6 +57,7 @@ class BagWriter:
         self.first_ns: int | None = None
         self.last_ns = 0
         self.closed = False
+        self._encoders: dict = {}
 
     def add_topic(self, topic: str, type_name: str, offered_qos: str) -> None:
         """Register a topic of message type ``pkg/msg/Type``."""
@@ -68,6 +69,19 @@ class BagWriter:
         self.meta[topic] = {"name": topic, "type": type_name, "serialization_format": "cdr",
                             "offered_qos_profiles": offered_qos, "type_description_hash": ""}
         self.counts[topic] = 0
+
+    def write_message(self, topic: str, msg, log_time_ns: int) -> None:
+        """Serialise ``msg`` (a message object of the topic's type) to exact CDR and append it.
+
+        rclpy's ``serialize_message`` may leave uninitialised trailing bytes (see the environment
+        notes); the encoder built from the topic's complete definition writes exactly the message.
+        """
+        type_name = self.meta[topic]["type"]
+        if type_name not in self._encoders:
+            from mcap_ros2._dynamic import serialize_dynamic
+
+            self._encoders.update(serialize_dynamic(type_name, message_definition(type_name)))
+        self.write(topic, self._encoders[type_name](msg), log_time_ns)
 
     def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
         """Append one serialised message received at ``log_time_ns``."""

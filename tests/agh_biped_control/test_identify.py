@@ -59,13 +59,11 @@ def test_command_line_reads_a_recording(tmp_path, capsys):
     bag = BagWriter(tmp_path / "step")
     bag.add_topic("/joint_states", "sensor_msgs/msg/JointState", "")
     bag.add_topic("/joint_reference", "sensor_msgs/msg/JointState", "")
-    from rclpy.serialization import serialize_message
-
     for k in range(410):
         stamp = to_time(1.0 + (k + 1) * DT)
         for topic, value in (("/joint_states", y[k]), ("/joint_reference", u[k])):
             msg: JointState = to_joint_state(JointVector(("l_hip",), [value], [0.0], [0.0]), stamp)
-            bag.write(topic, serialize_message(msg), (k + 1) * 2_000_000)
+            bag.write_message(topic, msg, (k + 1) * 2_000_000)
     bag.close()
     main(["step", str(tmp_path / "step"), "--joint", "l_hip"])
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
