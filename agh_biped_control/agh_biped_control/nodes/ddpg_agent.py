@@ -5,8 +5,9 @@ error, if its observation or action layout differs from :data:`~agh_biped_contro
 / ``ACT_LAYOUT``. Builds the observation from ``/joint_states`` and ``/odom`` (torso pitch from the
 orientation, its rate from the twist or, with ``use_imu``, from ``/imu``; ``x`` and ``z`` relative to the
 first odometry received, forward velocity in ``odom``), and publishes effort ``/joint_commands`` every
-``sample_time`` (default: the one the actor was trained at) on the node clock. Zero torque while an
-input is missing or older than ``stale_timeout``. Diagnostics at 1 Hz.
+``sample_time`` (default: the one the actor was trained at) on the node clock, from the first complete
+observation on (until then it sends nothing, so the simulator keeps holding the start pose). Zero
+torque once an input goes missing or older than ``stale_timeout``. Diagnostics at 1 Hz.
 """
 
 from __future__ import annotations
@@ -112,6 +113,8 @@ class DdpgAgent(Node):
 
     def _tick(self) -> None:
         obs = self.observation()
+        if obs is None and not self.cycles:
+            return  # nothing sent before the first observation: the robot stays held in its start pose
         if obs is None:
             self.stale += 1
             effort = np.zeros(4)
