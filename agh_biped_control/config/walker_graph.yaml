@@ -1,6 +1,6 @@
 # The AGH biped walking its trained policy (ddpg_agent) in simulation, everything recorded.
 # `python -m biped_msgs_py.run_graph package://agh_biped_control/config/walker_graph.yaml --output-dir out/walker`
-duration_s: 20
+duration_s: 30
 grace_s: 5
 nodes:
   - package: biped_sim_bridge

@@ -239,8 +239,11 @@ class BipedWorld:
     def _base_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Base link frame position, orientation (xyzw) and world-frame linear/angular velocity."""
         if self.rail_ids:
-            s = self.pb.getLinkState(self.body, self.base_link, computeLinkVelocity=1)
-            return np.array(s[4]), np.array(s[5]), np.array(s[6]), np.array(s[7])
+            s = self.pb.getLinkState(self.body, self.base_link, computeLinkVelocity=1, computeForwardKinematics=1)
+            # the link velocity PyBullet reports is its centre of mass's; base_link's origin moves with
+            # v_com - w x (p_com - p_origin)
+            w, r = np.array(s[7]), np.array(s[0]) - np.array(s[4])
+            return np.array(s[4]), np.array(s[5]), np.array(s[6]) - np.cross(w, r), w
         pos, orn = self.pb.getBasePositionAndOrientation(self.body)
         lin, ang = self.pb.getBaseVelocity(self.body)
         rot = np.array(self.pb.getMatrixFromQuaternion(orn)).reshape(3, 3)

@@ -131,3 +131,21 @@ def test_agh_centre_of_mass_stands_near_0p6_m():
             pos = pb.getBasePositionAndOrientation(w.body)[0] if i < 0 else pb.getLinkState(w.body, i)[0]
             total, moment = total + m, moment + m * np.array(pos)
         assert moment[2] / total == pytest.approx(0.6, abs=0.03)
+
+
+def test_agh_base_velocity_is_the_base_link_origin_not_the_torso_com():
+    """REP-105 twist of base_link: on the rails it equals the rail joints' rates, however fast the torso pitches."""
+    from biped_msgs_py.convert import JointVector
+
+    w = BipedWorld(robot="agh", seed=0)
+    try:
+        w.apply_command(JointVector(w.spec.joint_names, effort=np.array([15.0, -10.0, 8.0, 5.0])))
+        w.step(60)
+        st = w.state()
+        rails = w.pb.getJointStates(w.body, w.rail_ids)
+        assert abs(rails[2][1]) > 2.0  # the torso is pitching fast
+        c, s_ = np.cos(st.rpy[1]), np.sin(st.rpy[1])
+        v_world_x = c * st.base_linear_velocity[0] + s_ * st.base_linear_velocity[2]
+        assert v_world_x == pytest.approx(rails[0][1], abs=1e-6)
+    finally:
+        w.close()
