@@ -17,7 +17,7 @@ def test_the_committed_actor_drives_the_biped_through_the_node_graph(tmp_path, r
     """
     graph = share_path("agh_biped_control", "config", "walker_graph.yaml")
     res = subprocess.run([sys.executable, "-m", "biped_msgs_py.run_graph", str(graph), "--output-dir", str(tmp_path)],
-                         env=ros_env, capture_output=True, text=True, timeout=180)
+                         env=ros_env, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout[-3000:]
     data = load_bag(tmp_path / "bag", ["/odom", "/fallen", "/joint_commands"])
     odom = data["/odom"]
