@@ -61,9 +61,10 @@ def test_closed_loop_replans_from_the_measured_com(ros, start_node):
     odom = Odometry()
     odom.pose.pose.position.x, odom.pose.pose.position.y = 0.012, -0.008  # the robot is measured here
     odom.pose.pose.orientation.w = 1.0
-    t_end = time.monotonic() + 1.0
-    while time.monotonic() < t_end:
+    def follows() -> bool:
         pub.publish(odom)
         time.sleep(0.01)
-    last = com[-1].point
-    assert abs(last.x - 0.012) < 0.003 and abs(last.y + 0.008) < 0.003  # one dt on from the measurement
+        last = com[-1].point
+        return abs(last.x - 0.012) < 0.003 and abs(last.y + 0.008) < 0.003  # one dt on from the measurement
+
+    ros.wait_for(follows, what="the CoM reference following /odom")

@@ -21,7 +21,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from agh_biped_control.footsteps import FootstepPlan, default_plan
@@ -127,7 +126,7 @@ class IsmpcPlanner(Node):
             self.state[:, 0] = self.state[:, 2] = pending.start_zmp
         if pending is not None:
             self._make_mpc(pending)
-        if self.p["closed_loop"] and odom is not None and t - odom[0] <= self.p["odom_timeout"]:
+        if self.p["closed_loop"] and odom is not None and now - odom[0] <= self.p["odom_timeout"]:
             self.state[:, 0], self.state[:, 1] = odom[1], odom[2]
         res = self.mpc.step(self.state, t)
         self.recent_ms.append(res.solve_ms)
@@ -171,8 +170,11 @@ class IsmpcPlanner(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    """Run the node (two threads: the QP and everything else)."""
-    spin_node(IsmpcPlanner, args, executor_factory=lambda: MultiThreadedExecutor(num_threads=2))
+    """Run the node, single-threaded (a solve takes well under a millisecond).
+
+    The callback groups let a multi-threaded executor run the QP beside the subscriptions.
+    """
+    spin_node(IsmpcPlanner, args)
 
 
 if __name__ == "__main__":
