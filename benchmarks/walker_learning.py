@@ -41,9 +41,7 @@ def job(args: tuple[str, int, int, float, bool]) -> dict:
     try:
         res = trainer.run()
         final = evaluate(trainer.agent, trainer.eval_env, 5)
-        trainer.agent.save_actor(folder / "actor_final.npz", {
-            "obs_layout": trainer.env.config()["obs_layout"], "act_layout": trainer.env.config()["act_layout"],
-            "sample_time": trainer.env.sample_time, "torque_limit": trainer.env.limit.tolist()})
+        trainer.agent.save_actor(folder / "actor_final.npz", trainer.actor_layout())
     finally:
         trainer.close()
     return {"seed": seed, "steps": res["steps"], "steps_to_first_full_episode": res["steps_to_first_full_episode"],

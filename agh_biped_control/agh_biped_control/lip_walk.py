@@ -54,7 +54,8 @@ def walk(planner: ISMPC | StandardMPC, *, settle: float = 2.0, pushes: dict[floa
     pushes = {int(round(k / dt)): np.asarray(v, float) for k, v in (pushes or {}).items()}
     steps = int(round((plan.end_time + settle - plan.times[0]) / dt))
     t0 = float(plan.times[0])
-    ts, com, vel, zmp = (np.empty(steps) if i == 0 else np.empty((steps, 2)) for i in range(4))
+    ts = np.empty(steps)
+    com, vel, zmp = np.empty((steps, 2)), np.empty((steps, 2)), np.empty((steps, 2))
     failures, viol = 0, 0.0
     k = 0
     for k in range(steps):

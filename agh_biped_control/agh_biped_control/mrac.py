@@ -175,12 +175,12 @@ class MRAC:
 
     def _feedforward(self, y: float) -> float:
         """Adaptive feedforward torque in N m (0 unless enabled); adapts ``w`` on this period's error."""
+        if not self.feedforward:  # fixed at construction: keep the 1 kHz path free of it
+            return 0.0
         y1, y2 = self._ym_hist
         ydot_m, yddot_m = (self.y_m - y1) / self.dt, (self.y_m - 2 * y1 + y2) / self.dt ** 2
         self._ym_hist = [self.y_m, y1]
         edot, self._e_prev = (self.e - self._e_prev) / self.dt, self.e
-        if not self.feedforward:
-            return 0.0
         psi = np.array([yddot_m, ydot_m, math.sin(y), math.cos(y), 1.0])
         s = edot + self.lam * self.e
         self.w = np.clip(self.w - self.gamma_ff * psi * s * self.dt, -self.ff_bound, self.ff_bound)

@@ -139,11 +139,15 @@ class Trainer:
             "steps": self.steps, "episodes": self.episodes, "wall": self.wall, "first_full": self.first_full,
             "best": list(self.best), "noise_rng": self.noise_rng.bit_generator.state, "config": asdict(self.cfg)})
 
+    def actor_layout(self) -> dict:
+        """What a saved actor carries besides its weights: layouts, sample time, torque limits."""
+        env_cfg = self.env.config()
+        return {"obs_layout": env_cfg["obs_layout"], "act_layout": env_cfg["act_layout"],
+                "sample_time": self.env.sample_time, "torque_limit": self.env.limit.tolist()}
+
     def _evaluate(self) -> dict:
         res = evaluate(self.agent, self.eval_env, self.cfg.eval_episodes)
-        env_cfg = self.env.config()
-        layout = {"obs_layout": env_cfg["obs_layout"], "act_layout": env_cfg["act_layout"],
-                  "sample_time": self.env.sample_time, "torque_limit": self.env.limit.tolist()}
+        layout = self.actor_layout()
         self.agent.save_actor(self.out / "actor_latest.npz", layout)
         score = (res["survived"], res["mean_distance_m"])
         if score > self.best:
