@@ -45,6 +45,25 @@ def test_reward_is_the_thesis_formula(env):
     assert env.sample_time == pytest.approx(0.025)
 
 
+def test_the_speed_cap_limits_only_the_velocity_term():
+    capped, free = (WalkerEnv(reward=RewardWeights(k_vx=10.0, k_t=0.0, k_z=0.0, k_u=0.0, v_cap=cap))
+                    for cap in (0.05, float("inf")))
+    try:
+        rewards = {}
+        for name, e in (("capped", capped), ("free", free)):
+            e.reset(seed=1)
+            out = [e.step(np.array([0.6, -0.6, -0.6, 0.6])) for _ in range(8)]  # throws itself forward
+            rewards[name] = ([o[1] for o in out], [float(o[0][4]) for o in out])
+        assert rewards["free"][1] == rewards["capped"][1]  # same motion
+        vx = np.array(rewards["free"][1])
+        assert vx.max() > 0.05 and vx.min() < 0.05  # both sides of the cap were visited
+        np.testing.assert_allclose(rewards["free"][0], 10.0 * vx, rtol=1e-5)
+        np.testing.assert_allclose(rewards["capped"][0], 10.0 * np.minimum(vx, 0.05), rtol=1e-5)
+    finally:
+        capped.close()
+        free.close()
+
+
 def test_a_fall_terminates_and_the_time_limit_truncates():
     e = WalkerEnv(episode_time=0.2)
     try:
@@ -66,5 +85,7 @@ def test_a_fall_terminates_and_the_time_limit_truncates():
 def test_bad_settings_are_refused():
     with pytest.raises(ValueError):
         RewardWeights(torque_change_unit="kg")
+    with pytest.raises(ValueError):
+        RewardWeights(v_cap=0.0)
     with pytest.raises(ValueError):
         WalkerEnv(action_scale=0.0)

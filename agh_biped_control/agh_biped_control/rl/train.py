@@ -63,6 +63,7 @@ class TrainConfig:
     k_z: float = 50.0
     k_u: float = 0.5
     torque_change_unit: str = "normalised"
+    v_cap: float = float("inf")
     bootstrap_truncated: bool = True
     eval_every: int = 10_000
     eval_episodes: int = 5
@@ -71,7 +72,8 @@ class TrainConfig:
     def env(self) -> WalkerEnv:
         """The training environment these settings describe."""
         return WalkerEnv(sample_time=self.sample_time, episode_time=self.episode_time, action_scale=self.action_scale,
-                         reward=RewardWeights(self.k_vx, self.k_t, self.k_z, self.k_u, self.torque_change_unit))
+                         reward=RewardWeights(self.k_vx, self.k_t, self.k_z, self.k_u, self.torque_change_unit,
+                                                     self.v_cap))
 
     def agent(self, obs_dim: int, act_dim: int) -> DDPG | TD3:
         """A fresh agent."""
