@@ -22,6 +22,7 @@ line a node prints is prefixed with ``[name]``. Ctrl-C (or SIGTERM) stops every 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
 import signal
@@ -205,7 +206,10 @@ def _stop_all(procs: dict[str, subprocess.Popen], grace_s: float, log) -> dict[s
         try:
             p.wait(timeout=max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
-            log(f"[run_graph] {name} ignored SIGINT for {grace_s:g} s: SIGKILL")
+            log(f"[run_graph] {name} ignored SIGINT for {grace_s:g} s: its stacks, then SIGKILL")
+            p.send_signal(signal.SIGUSR1)  # spin_node's faulthandler prints every thread's stack
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(timeout=1.0)
             p.kill()
             p.wait()
     return {n: p.returncode for n, p in procs.items()}

@@ -9,6 +9,8 @@ further signals are ignored, so the clean-up always completes.
 
 from __future__ import annotations
 
+import contextlib
+import faulthandler
 import signal
 import threading
 from collections.abc import Callable
@@ -32,6 +34,8 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     is part of shutting down and is not re-raised. Any other error propagates after clean-up.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    with contextlib.suppress(ValueError, AttributeError, RuntimeError):  # not the main thread / no SIGUSR1
+        faulthandler.register(signal.SIGUSR1, all_threads=True)  # a hang can be diagnosed: kill -USR1
 
     stop = threading.Event()
 
