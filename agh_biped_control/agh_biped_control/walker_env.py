@@ -9,7 +9,8 @@ Action (4, float32; :data:`ACT_LAYOUT`): joint torques in [-1, 1], scaled to the
 Reward per step (thesis eq. 5.6, Table 5.1): ``r = k_vx v_x + k_t Ts/Tf - k_z z^2 - k_u sum dT_i^2`` with
 ``dT_i`` the change of joint i's torque since the previous step, in N m (``torque_change_unit="nm"``,
 the thesis) or as a fraction of the torque limit (``"normalised"``); ``v_x`` is capped at ``v_cap`` in the
-reward (none by default) so that a lunge earns no more than a walk at that speed. Falls (|pitch| beyond
+reward (none by default) so that a lunge earns no more than a walk at that speed, and a fall costs
+``k_fall`` once (0 by default). Falls (|pitch| beyond
 ``max_pitch`` or a height drop beyond ``max_drop``) are ``terminated``; the time limit ``episode_time``
 is ``truncated``. Each step holds the action for ``sample_time`` s (25 physics steps at 1 kHz by
 default). Deterministic given the seed passed to :meth:`reset`.
@@ -42,12 +43,15 @@ class RewardWeights:
     k_u: float = 2.0
     torque_change_unit: str = "nm"  # "nm" (thesis) or "normalised" (fraction of the torque limit)
     v_cap: float = math.inf  # m/s: forward speed beyond this earns nothing more (inf: the thesis)
+    k_fall: float = 0.0  # subtracted once on a fall (0: the thesis)
 
     def __post_init__(self) -> None:
         if self.torque_change_unit not in ("nm", "normalised"):
             raise ValueError("torque_change_unit must be 'nm' or 'normalised'")
         if not self.v_cap > 0.0:
             raise ValueError("v_cap must be positive (m/s)")
+        if not (math.isfinite(self.k_fall) and self.k_fall >= 0.0):
+            raise ValueError("k_fall must be finite and >= 0")
 
 
 class WalkerEnv(gym.Env):
@@ -143,6 +147,7 @@ class WalkerEnv(gym.Env):
         reward = (rw.k_vx * min(vx, rw.v_cap) + rw.k_t * self.sample_time / self.episode_time - rw.k_z * z * z
                   - rw.k_u * float(d_torque @ d_torque))
         fell = abs(pitch) > self.max_pitch or -z > self.max_drop or not np.all(np.isfinite(obs))
+        reward -= rw.k_fall * fell
         truncated = not fell and self._t >= self.episode_time - 1e-9
         info = {"x": float(obs[2]), "time": self._t, "fell": fell}
         return np.nan_to_num(obs), float(reward), bool(fell), bool(truncated), info

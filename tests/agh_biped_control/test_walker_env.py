@@ -89,3 +89,20 @@ def test_bad_settings_are_refused():
         RewardWeights(v_cap=0.0)
     with pytest.raises(ValueError):
         WalkerEnv(action_scale=0.0)
+
+
+def test_a_fall_costs_k_fall_once():
+    e = WalkerEnv(reward=RewardWeights(k_vx=0.0, k_t=0.0, k_z=0.0, k_u=0.0, k_fall=100.0))
+    try:
+        e.reset(seed=0)
+        rewards = []
+        while True:
+            _, r, term, trunc, _ = e.step(np.array([1.0, -1.0, -1.0, 1.0]))  # throws itself over
+            rewards.append(r)
+            if term or trunc:
+                break
+        assert term and rewards[-1] == -100.0 and not any(rewards[:-1])
+    finally:
+        e.close()
+    with pytest.raises(ValueError):
+        RewardWeights(k_fall=-1.0)

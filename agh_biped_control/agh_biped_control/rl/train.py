@@ -64,16 +64,22 @@ class TrainConfig:
     k_u: float = 0.5
     torque_change_unit: str = "normalised"
     v_cap: float = float("inf")
+    k_fall: float = 0.0
+    updates_per_step: int = 1
     bootstrap_truncated: bool = True
     eval_every: int = 10_000
     eval_episodes: int = 5
     checkpoint_s: float = 120.0
 
+    def __post_init__(self) -> None:
+        if self.updates_per_step < 1:
+            raise ValueError("updates_per_step must be >= 1")
+
     def env(self) -> WalkerEnv:
         """The training environment these settings describe."""
         return WalkerEnv(sample_time=self.sample_time, episode_time=self.episode_time, action_scale=self.action_scale,
                          reward=RewardWeights(self.k_vx, self.k_t, self.k_z, self.k_u, self.torque_change_unit,
-                                                     self.v_cap))
+                                                     self.v_cap, self.k_fall))
 
     def agent(self, obs_dim: int, act_dim: int) -> DDPG | TD3:
         """A fresh agent."""
@@ -180,7 +186,8 @@ class Trainer:
                 obs, ret = obs2, ret + r
                 self.steps += 1
                 if self.steps > cfg.start_steps and agent.replay.size >= cfg.batch:
-                    agent.update()
+                    for _ in range(cfg.updates_per_step):
+                        agent.update()
                 now = time.monotonic()
                 self.wall += now - t_last
                 t_last = now

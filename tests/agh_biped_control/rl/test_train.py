@@ -1,0 +1,89 @@
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from agh_biped_control.rl.agent import load_actor
+from agh_biped_control.rl.train import TrainConfig, Trainer
+
+SMALL = {"hidden": (16, 16), "batch": 32, "start_steps": 100, "episode_time": 0.5, "eval_episodes": 1,
+         "checkpoint_s": 3600.0}
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_run_writes_its_records_and_updates_as_often_as_configured(tmp_path):
+    cfg = TrainConfig(**SMALL, steps=400, eval_every=200, updates_per_step=2)
+    trainer = Trainer(cfg, tmp_path, log=lambda *_: None)
+    try:
+        res = trainer.run()
+        assert trainer.agent.updates == 2 * (400 - 100)  # from the first step after the random ones
+    finally:
+        trainer.close()
+    assert res["steps"] == 400
+    for name in ("progress.csv", "eval.csv", "curves.png", "actor_latest.npz", "actor_best.npz", "checkpoint.npz",
+                 "config.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert [int(r["steps"]) for r in rows(tmp_path / "eval.csv")] == [200, 400]
+    progress = rows(tmp_path / "progress.csv")
+    assert int(progress[-1]["steps"]) <= 400 and all(np.isfinite(float(r["q0"])) for r in progress)
+    _, meta = load_actor(tmp_path / "actor_latest.npz")
+    assert meta["sample_time"] == pytest.approx(0.02) and len(meta["obs_layout"]) == 13
+    assert json.loads((tmp_path / "config.json").read_text())["updates_per_step"] == 2
+    with pytest.raises(ValueError):
+        TrainConfig(updates_per_step=0)
+
+
+def test_resume_continues_the_counters_and_the_records(tmp_path):
+    cfg = {**SMALL, "eval_every": 10_000}
+    first = Trainer(TrainConfig(**cfg, steps=250), tmp_path, log=lambda *_: None)
+    try:
+        first.run()
+        episodes = first.episodes
+    finally:
+        first.close()
+    n_rows = len(rows(tmp_path / "progress.csv"))
+    second = Trainer(TrainConfig(**cfg, steps=500), tmp_path, resume=True, log=lambda *_: None)
+    try:
+        assert second.steps == 250 and second.episodes == episodes
+        res = second.run()
+    finally:
+        second.close()
+    assert res["steps"] == 500 and res["episodes"] > episodes
+    assert len(rows(tmp_path / "progress.csv")) > n_rows  # appended, not started afresh
+
+
+def test_sigterm_checkpoints_and_resume_carries_on(tmp_path, ros_env):
+    env = {**ros_env, "OPENBLAS_NUM_THREADS": "1"}
+    args = [sys.executable, "-m", "agh_biped_control.rl.train", "--out", str(tmp_path), "--hidden", "16,16",
+            "--batch", "32", "--start-steps", "100", "--episode-time", "0.5", "--eval-every", "100000"]
+    proc = subprocess.Popen([*args, "--steps", "1000000"], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if line.startswith("episode") and int(line.split()[3]) > 300:
+                break
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0
+    saved = json.loads(out.strip().splitlines()[-1])["steps"]
+    assert saved > 300
+    res = subprocess.run([*args, "--steps", str(saved + 60), "--resume"], env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert f"resumed at step {saved}" in res.stdout
+    assert json.loads(res.stdout.strip().splitlines()[-1])["steps"] == saved + 60
+    assert not os.path.exists(tmp_path / "checkpoint.npz.tmp.npz")
