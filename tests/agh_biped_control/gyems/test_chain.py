@@ -18,7 +18,9 @@ def setup(request):
     bus = can.Bus(interface="virtual", channel=channel)
     gear = 9.0 if request.param == "v2" else 6.2
     configs = [MotorConfig(j, i + 1, gear, 2.6, 2.0 if j.endswith("knee") else 1.0) for i, j in enumerate(JOINTS)]
-    chain = GyemsChain(bus, request.param, configs, timeout=0.02)
+    # 0.1 s: the emulated motors answer from a thread, which a loaded 2-core machine can hold off for
+    # more than 20 ms (seen once in CI); the tests that expect a timeout wait this long for nothing
+    chain = GyemsChain(bus, request.param, configs, timeout=0.1)
     yield motors, chain
     bus.shutdown()
     server.close()
