@@ -135,8 +135,6 @@ def test_agh_centre_of_mass_stands_near_0p6_m():
 
 def test_agh_base_velocity_is_the_base_link_origin_not_the_torso_com():
     """REP-105 twist of base_link: on the rails it equals the rail joints' rates, however fast the torso pitches."""
-    from biped_msgs_py.convert import JointVector
-
     w = BipedWorld(robot="agh", seed=0)
     try:
         w.apply_command(JointVector(w.spec.joint_names, effort=np.array([15.0, -10.0, 8.0, 5.0])))

@@ -78,8 +78,7 @@ class TrainConfig:
     def env(self) -> WalkerEnv:
         """The training environment these settings describe."""
         return WalkerEnv(sample_time=self.sample_time, episode_time=self.episode_time, action_scale=self.action_scale,
-                         reward=RewardWeights(self.k_vx, self.k_t, self.k_z, self.k_u, self.torque_change_unit,
-                                                     self.v_cap, self.k_fall))
+                         reward=RewardWeights(**{f.name: getattr(self, f.name) for f in fields(RewardWeights)}))
 
     def agent(self, obs_dim: int, act_dim: int) -> DDPG | TD3:
         """A fresh agent."""

@@ -71,6 +71,8 @@ def test_sigterm_checkpoints_and_resume_carries_on(tmp_path, ros_env):
         deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline:
             line = proc.stdout.readline()
+            if not line:  # the trainer exited on its own: the assertions below say how
+                break
             if line.startswith("episode") and int(line.split()[3]) > 300:
                 break
         proc.send_signal(signal.SIGTERM)
