@@ -66,8 +66,12 @@ def test_effort_and_position_commands_watchdog_and_off_on_sigint(ros, adapter, s
     # silence: the watchdog switches the motors off
     ros.wait_for(lambda: probe.value("watchdog_trips") == "1", what="watchdog")
     assert all(m.mode == "off" for m in motors.motors.values())
-    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[1.0])))
-    ros.wait_for(lambda: motors.motors[1].mode == "torque", what="commands again")
+    def commanded_again() -> bool:  # a controller's stream, so the 0.5 s watchdog does not trip once more
+        probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[1.0])))
+        time.sleep(0.05)
+        return motors.motors[1].mode == "torque"
+
+    ros.wait_for(commanded_again, what="commands again")
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=20)
     assert all(m.mode == "off" for m in motors.motors.values())
