@@ -1,4 +1,4 @@
-"""DDPG (the thesis' settings) and TD3 (the ``walk`` preset) learning to walk the simulated AGH biped.
+"""DDPG (the thesis' settings) and TD3 (the ``gait`` preset) learning to walk the simulated AGH biped.
 
 Seeds run in parallel, one process per core, single-threaded BLAS; each run trains up to ``--steps``
 environment steps or ``--minutes`` of wall time, whichever comes first, then evaluates its last
@@ -36,7 +36,7 @@ def job(args: tuple[str, int, int, float, bool]) -> dict:
                          "eval_every": 1000 if quick else 25_000, "checkpoint_s": 120.0})
     if quick:
         cfg.start_steps = min(cfg.start_steps, steps // 2)
-    folder = OUT / ("quick" if quick else "full") / f"{cfg.algo}_seed{seed}"
+    folder = OUT / ("quick" if quick else "full") / f"{preset}_seed{seed}"
     trainer = Trainer(cfg, folder, resume=True, log=lambda *_: None)
     try:
         res = trainer.run()
@@ -59,13 +59,14 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--minutes", type=float, default=60.0)
     parser.add_argument("--td3-seeds", type=int, default=3)
+    parser.add_argument("--td3-preset", choices=sorted(PRESETS), default="gait")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ns = parser.parse_args()
     steps = 3000 if ns.quick else ns.steps
     if ns.quick:
         shutil.rmtree(OUT / "quick", ignore_errors=True)  # a quick run always starts afresh
-    jobs = [("walk", s, steps, ns.minutes, ns.quick) for s in range(ns.td3_seeds)] + [("thesis", 0, steps, ns.minutes,
-                                                                                      ns.quick)]
+    jobs = [(ns.td3_preset, s, steps, ns.minutes, ns.quick) for s in range(ns.td3_seeds)]
+    jobs.append(("thesis", 0, steps, ns.minutes, ns.quick))
     with mp.get_context("spawn").Pool(min(ns.workers, len(jobs))) as pool:
         runs = pool.map(job, jobs, chunksize=1)
     td3, ddpg = runs[:-1], runs[-1:]
@@ -74,7 +75,7 @@ def main() -> None:
                        "td3_seeds_meeting_5m": sum(meets(r, 5.0) for r in td3),
                        "targets": "4 of 5 eval episodes last 15 s and travel >= 3 m, in >= 2 of 3 TD3 seeds"},
               "settings": {"steps": steps, "minutes": ns.minutes, "workers": ns.workers,
-                           "presets": {"ddpg": "thesis", "td3": "walk"}}}
+                           "presets": {"ddpg": "thesis", "td3": ns.td3_preset}}}
     if not ns.quick:
         best = max(td3, key=lambda r: (r["eval_survived"], sorted(r["eval_distance_m"])[1]))
         shutil.copy(REPO / best["run"] / "actor_final.npz", RESULTS / "walker_actor_best.npz")

@@ -10,7 +10,14 @@ Reward per step (thesis eq. 5.6, Table 5.1): ``r = k_vx v_x + k_t Ts/Tf - k_z z^
 ``dT_i`` the change of joint i's torque since the previous step, in N m (``torque_change_unit="nm"``,
 the thesis) or as a fraction of the torque limit (``"normalised"``); ``v_x`` is capped at ``v_cap`` in the
 reward (none by default) so that a lunge earns no more than a walk at that speed, and a fall costs
-``k_fall`` once (0 by default). Falls (|pitch| beyond
+``k_fall`` once (0 by default).
+
+Gait clock (off by default): with ``gait_period`` P > 0 s the observation gains ``sin`` and ``cos`` of
+``2 pi t / P`` (:data:`~agh_biped_control.walker_layout.PHASE_LAYOUT`, 15-D in all) and the reward a periodic
+contact term ``k_contact sin(2 pi t / P) (c_L - c_R)``, ``c`` = 1 while a foot carries more than 5 N: the
+first half of each period rewards standing on the left foot with the right one in the air, the second half
+the mirror image, and around the switches (sin near 0) double support costs nothing. Contacts enter the
+reward only, never the observation, so the policy needs nothing a robot lacks. Falls (|pitch| beyond
 ``max_pitch`` or a height drop beyond ``max_drop``) are ``terminated``; the time limit ``episode_time``
 is ``truncated``. Each step holds the action for ``sample_time`` s (25 physics steps at 1 kHz by
 default). Deterministic given the seed passed to :meth:`reset`.
@@ -24,13 +31,16 @@ from dataclasses import asdict, dataclass
 import gymnasium as gym
 import numpy as np
 
-from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT
+from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT, obs_layout
 from biped_msgs_py.convert import JointVector
 from biped_msgs_py.robots import AGH
 from biped_sim_bridge.world import BipedWorld
 
-__all__ = ["ACT_LAYOUT", "OBS_LAYOUT", "RewardWeights", "WalkerEnv"]
+__all__ = ["ACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "RewardWeights", "WalkerEnv"]
 
+
+CONTACT_FORCE = 5.0
+"""Normal force in N above which a foot counts as on the ground (periodic contact reward)."""
 
 
 @dataclass
@@ -44,6 +54,7 @@ class RewardWeights:
     torque_change_unit: str = "nm"  # "nm" (thesis) or "normalised" (fraction of the torque limit)
     v_cap: float = math.inf  # m/s: forward speed beyond this earns nothing more (inf: the thesis)
     k_fall: float = 0.0  # subtracted once on a fall (0: the thesis)
+    k_contact: float = 0.0  # periodic foot-contact reward per step (needs a gait period; 0: the thesis)
 
     def __post_init__(self) -> None:
         if self.torque_change_unit not in ("nm", "normalised"):
@@ -52,6 +63,8 @@ class RewardWeights:
             raise ValueError("v_cap must be positive (m/s)")
         if not (math.isfinite(self.k_fall) and self.k_fall >= 0.0):
             raise ValueError("k_fall must be finite and >= 0")
+        if not (math.isfinite(self.k_contact) and self.k_contact >= 0.0):
+            raise ValueError("k_contact must be finite and >= 0")
 
 
 class WalkerEnv(gym.Env):
@@ -75,6 +88,8 @@ class WalkerEnv(gym.Env):
         Standard deviation of the seeded perturbation of the start pose in rad.
     action_scale
         Fraction of the motors' torque limit that an action of 1 asks for.
+    gait_period
+        Period of the gait clock in s (0: none, the thesis' 13-D observation).
     """
 
     metadata = {"render_modes": []}
@@ -82,9 +97,13 @@ class WalkerEnv(gym.Env):
     def __init__(self, *, sample_time: float = 0.025, episode_time: float = 15.0,
                  reward: RewardWeights | None = None, max_pitch: float = 0.8, max_drop: float = 0.15,
                  start_pose: dict[str, float] | None = None, init_noise: float = 0.01,
-                 action_scale: float = 1.0) -> None:
+                 action_scale: float = 1.0, gait_period: float = 0.0) -> None:
         if not 0.0 < action_scale <= 1.0:
             raise ValueError("action_scale must be in (0, 1]")
+        if not (math.isfinite(gait_period) and gait_period >= 0.0):
+            raise ValueError("gait_period must be finite and >= 0 (s)")
+        if (reward or RewardWeights()).k_contact > 0.0 and gait_period == 0.0:
+            raise ValueError("k_contact needs a gait clock: set gait_period > 0")
         self.world = BipedWorld(robot="agh", seed=0)
         self.substeps = max(1, int(round(sample_time * self.world.physics_rate)))
         self.sample_time = self.substeps * self.world.dt
@@ -94,7 +113,9 @@ class WalkerEnv(gym.Env):
         self.init_noise = init_noise
         self.limit = AGH.effort_limit.astype(float) * action_scale
         self.action_scale = action_scale
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(OBS_LAYOUT),), np.float32)
+        self.gait_period = float(gait_period)
+        self.obs_layout = obs_layout(self.gait_period)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(self.obs_layout),), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(ACT_LAYOUT),), np.float32)
         w = self.world
         self._rails = [int(j) for j in w.rail_ids]  # rail_x, rail_z, torso_pitch
@@ -107,8 +128,9 @@ class WalkerEnv(gym.Env):
         """The settings, for checkpoints and logs."""
         return {"sample_time": self.sample_time, "episode_time": self.episode_time, "max_pitch": self.max_pitch,
                 "max_drop": self.max_drop, "start_pose": self.start_pose, "init_noise": self.init_noise,
-                "action_scale": self.action_scale, "reward": asdict(self.reward_weights),
-                "obs_layout": list(OBS_LAYOUT), "act_layout": list(ACT_LAYOUT)}
+                "action_scale": self.action_scale, "gait_period": self.gait_period,
+                "reward": asdict(self.reward_weights), "obs_layout": list(self.obs_layout),
+                "act_layout": list(ACT_LAYOUT)}
 
     # --- Gymnasium API -----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -148,6 +170,11 @@ class WalkerEnv(gym.Env):
                   - rw.k_u * float(d_torque @ d_torque))
         fell = abs(pitch) > self.max_pitch or -z > self.max_drop or not np.all(np.isfinite(obs))
         reward -= rw.k_fall * fell
+        if rw.k_contact:
+            force = w.contact_forces()
+            c_l, c_r = (float(force[side][2] > CONTACT_FORCE) for side in ("left", "right"))
+            clock = math.sin(2.0 * math.pi * (self._t - self.sample_time) / self.gait_period)  # as the policy saw it
+            reward += rw.k_contact * clock * (c_l - c_r)
         truncated = not fell and self._t >= self.episode_time - 1e-9
         info = {"x": float(obs[2]), "time": self._t, "fell": fell}
         return np.nan_to_num(obs), float(reward), bool(fell), bool(truncated), info
@@ -162,5 +189,9 @@ class WalkerEnv(gym.Env):
         rails = w.pb.getJointStates(w.body, self._rails)
         js = w.joint_vector()
         (x, vx), (z, _), (pitch, pitch_rate) = ((s[0], s[1]) for s in rails)
+        clock = ()
+        if self.gait_period:
+            angle = 2.0 * math.pi * self._t / self.gait_period
+            clock = (math.sin(angle), math.cos(angle))
         return np.array([pitch, pitch_rate, x - self._origin[0], z - self._origin[1], vx, *js.position,
-                         *js.velocity], dtype=np.float32)
+                         *js.velocity, *clock], dtype=np.float32)

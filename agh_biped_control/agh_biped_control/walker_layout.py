@@ -5,7 +5,7 @@ Kept apart from :mod:`agh_biped_control.walker_env` so the policy node needs no 
 
 from __future__ import annotations
 
-__all__ = ["ACT_LAYOUT", "OBS_LAYOUT"]
+__all__ = ["ACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "obs_layout"]
 
 OBS_LAYOUT = ("torso_pitch", "torso_pitch_rate", "x", "z", "v_x", "l_hip", "l_knee", "r_hip", "r_knee",
               "l_hip_rate", "l_knee_rate", "r_hip_rate", "r_knee_rate")
@@ -14,3 +14,12 @@ velocity in ``odom`` (m/s), hip/knee angles (rad) then rates (rad/s), left leg f
 
 ACT_LAYOUT = ("l_hip_effort", "l_knee_effort", "r_hip_effort", "r_knee_effort")
 """Joint torques in [-1, 1] of the (scaled) motor limit."""
+
+PHASE_LAYOUT = ("gait_phase_sin", "gait_phase_cos")
+"""The gait clock appended when a gait period is set: sin and cos of ``2 pi t / gait_period``, ``t`` the time
+since the episode (or, on the robot, the policy) started."""
+
+
+def obs_layout(gait_period: float = 0.0) -> tuple[str, ...]:
+    """The observation layout: :data:`OBS_LAYOUT`, plus :data:`PHASE_LAYOUT` when ``gait_period`` > 0 s."""
+    return OBS_LAYOUT + PHASE_LAYOUT if gait_period > 0.0 else OBS_LAYOUT

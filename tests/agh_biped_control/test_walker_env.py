@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from agh_biped_control.walker_env import OBS_LAYOUT, RewardWeights, WalkerEnv
+from agh_biped_control.walker_env import OBS_LAYOUT, PHASE_LAYOUT, RewardWeights, WalkerEnv
 
 
 @pytest.fixture
@@ -106,3 +106,37 @@ def test_a_fall_costs_k_fall_once():
         e.close()
     with pytest.raises(ValueError):
         RewardWeights(k_fall=-1.0)
+
+
+def test_the_gait_clock_extends_the_observation_and_rewards_the_contact_pattern():
+    e = WalkerEnv(gait_period=0.3, reward=RewardWeights(k_vx=0.0, k_t=0.0, k_z=0.0, k_u=0.0, k_contact=2.0))
+    try:
+        assert e.observation_space.shape == (15,) and e.obs_layout == OBS_LAYOUT + PHASE_LAYOUT
+        assert e.config()["obs_layout"][-2:] == list(PHASE_LAYOUT) and e.config()["gait_period"] == 0.3
+        obs, _ = e.reset(seed=0)
+        np.testing.assert_allclose(obs[-2:], [0.0, 1.0], atol=1e-6)
+        phases, rewards, expected = [], [], []
+        for k in range(15):  # 0.375 s: too short for the unpowered robot to fall
+            angle = 2 * np.pi * k * e.sample_time / 0.3  # the clock the policy saw when it chose the action
+            obs, r, term, _, _ = e.step(np.zeros(4))
+            assert not term
+            force = e.world.contact_forces()
+            contact = [float(force[s][2] > 5.0) for s in ("left", "right")]
+            phases.append(obs[-2:])
+            rewards.append(r)
+            expected.append(2.0 * np.sin(angle) * (contact[0] - contact[1]))
+        t = np.arange(1, 16) * e.sample_time
+        np.testing.assert_allclose(np.array(phases), np.c_[np.sin(2 * np.pi * t / 0.3), np.cos(2 * np.pi * t / 0.3)],
+                                   atol=1e-6)
+        np.testing.assert_allclose(rewards, expected, atol=1e-9)
+        # the start pose stands on the left foot with the right one lifted: the first half-period's pattern,
+        # rewarded in full at its peak
+        assert rewards[3] == pytest.approx(2.0)
+    finally:
+        e.close()
+    with pytest.raises(ValueError, match="gait_period"):
+        WalkerEnv(reward=RewardWeights(k_contact=1.0))
+    with pytest.raises(ValueError):
+        WalkerEnv(gait_period=-0.1)
+    with pytest.raises(ValueError):
+        RewardWeights(k_contact=float("nan"))

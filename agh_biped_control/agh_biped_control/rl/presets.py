@@ -36,4 +36,11 @@ PRESETS: dict[str, dict] = {
         "action_scale": 0.4, "k_vx": 2.0, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5,
         "torque_change_unit": "normalised", "bootstrap_truncated": True, "gamma": 0.995,
     },
+    "gait": {
+        "algo": "td3", "hidden": (256, 256), "actor_lr": 3e-4, "critic_lr": 3e-4, "tau": 5e-3, "batch": 256,
+        "noise": "gaussian", "noise_sigma": 0.1, "noise_theta": 0.0, "start_steps": 10_000, "sample_time": 0.02,
+        "action_scale": 0.6, "k_vx": 3.0, "v_cap": 0.6, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5,
+        "torque_change_unit": "normalised", "bootstrap_truncated": True, "gamma": 0.995,
+        "gait_period": 0.8, "k_contact": 1.0,
+    },
 }

@@ -65,6 +65,8 @@ class TrainConfig:
     torque_change_unit: str = "normalised"
     v_cap: float = float("inf")
     k_fall: float = 0.0
+    gait_period: float = 0.0
+    k_contact: float = 0.0
     updates_per_step: int = 1
     bootstrap_truncated: bool = True
     eval_every: int = 10_000
@@ -77,8 +79,9 @@ class TrainConfig:
 
     def env(self) -> WalkerEnv:
         """The training environment these settings describe."""
+        reward = RewardWeights(**{f.name: getattr(self, f.name) for f in fields(RewardWeights)})
         return WalkerEnv(sample_time=self.sample_time, episode_time=self.episode_time, action_scale=self.action_scale,
-                         reward=RewardWeights(**{f.name: getattr(self, f.name) for f in fields(RewardWeights)}))
+                         gait_period=self.gait_period, reward=reward)
 
     def agent(self, obs_dim: int, act_dim: int) -> DDPG | TD3:
         """A fresh agent."""
