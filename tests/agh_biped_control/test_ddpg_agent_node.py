@@ -3,12 +3,13 @@ import sys
 import time
 
 import numpy as np
+import pytest
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from agh_biped_control.rl.td3 import TD3
-from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT
+from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT
 from biped_msgs_py import topics
 from biped_msgs_py.convert import JointVector, to_joint_state
 from biped_msgs_py.robots import AGH
@@ -17,24 +18,22 @@ LAYOUT = {"obs_layout": list(OBS_LAYOUT), "act_layout": list(ACT_LAYOUT), "sampl
           "torque_limit": [14.0] * 4}
 
 
-def small_actor(path, layout=LAYOUT):
-    agent = TD3(obs_dim=13, act_dim=4, seed=2, hidden=(8, 8), buffer=10)
+def small_actor(path, layout=LAYOUT, gain=30.0):
+    agent = TD3(obs_dim=len(layout["obs_layout"]), act_dim=4, seed=2, hidden=(8, 8), buffer=10)
     for p in agent.actor.params:  # make the outputs clearly non-zero
-        p *= 30.0
+        p *= gain
     agent.save_actor(path, layout)
     return agent
 
 
-def test_policy_commands_torques_and_goes_limp_on_stale_inputs(ros, start_node, tmp_path):
-    agent = small_actor(tmp_path / "actor.npz")
-    start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "actor.npz"), stale_timeout=0.2)
+def constant_inputs(ros, q):
+    """A probe that streams constant joint states and odometry for 1.5 s; returns the commands it saw."""
     probe = ros.node()
     cmds = []
     probe.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, cmds.append, 500)
     pub_js = probe.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
     pub_odom = probe.create_publisher(Odometry, topics.ODOM, topics.STATE_QOS)
     ros.wait_for(lambda: pub_js.get_subscription_count() > 0 and pub_odom.get_subscription_count() > 0)
-    q = [0.1, 0.2, -0.3, 0.7]
     js = to_joint_state(JointVector(AGH.joint_names, q, [0.0] * 4))
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
@@ -43,6 +42,14 @@ def test_policy_commands_torques_and_goes_limp_on_stale_inputs(ros, start_node, 
         pub_js.publish(js)
         pub_odom.publish(odom)
         time.sleep(0.01)
+    return cmds
+
+
+def test_policy_commands_torques_and_goes_limp_on_stale_inputs(ros, start_node, tmp_path):
+    agent = small_actor(tmp_path / "actor.npz")
+    start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "actor.npz"), stale_timeout=0.2)
+    q = [0.1, 0.2, -0.3, 0.7]
+    cmds = constant_inputs(ros, q)
     obs = np.array([0, 0, 0, 0, 0, *q, 0, 0, 0, 0], dtype=np.float32)
     expected = np.clip(agent.act(obs), -1, 1) * 14.0
     ros.wait_for(lambda: cmds and any(c.points[0].effort[0] != 0.0 for c in cmds), what="policy torques")
@@ -53,10 +60,33 @@ def test_policy_commands_torques_and_goes_limp_on_stale_inputs(ros, start_node, 
     ros.wait_for(lambda: len(cmds) > n + 10 and not any(cmds[-1].points[0].effort), what="zero torque when stale")
 
 
+def test_the_gait_clock_runs_from_the_first_cycle(ros, start_node, tmp_path):
+    layout = {**LAYOUT, "obs_layout": list(OBS_LAYOUT + PHASE_LAYOUT), "gait_period": 0.5}
+    agent = small_actor(tmp_path / "clock.npz", layout, gain=4.0)  # unsaturated: each angle its own torques
+    start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "clock.npz"))
+    q = [0.1, 0.2, -0.3, 0.7]
+    cmds = constant_inputs(ros, q)
+    live = np.array([c.points[0].effort for c in cmds if any(c.points[0].effort)])
+    assert len(live) > 40  # 1.5 s at 50 Hz, less discovery
+    # every command is the actor's answer to the constant state at some clock angle: recover the angles
+    angles = np.linspace(0.0, 2 * np.pi, 7200, endpoint=False)
+    obs = np.tile(np.array([0, 0, 0, 0, 0, *q, 0, 0, 0, 0, 0, 0], dtype=np.float32), (angles.size, 1))
+    obs[:, -2], obs[:, -1] = np.sin(angles), np.cos(angles)
+    table = np.clip(np.array([agent.act(o) for o in obs]), -1, 1) * 14.0
+    err = np.linalg.norm(live[:, None, :] - table[None, :, :], axis=2)
+    assert err.min(axis=1).max() < 0.05  # each command lies on the clock's circle
+    first = angles[err[0].argmin()]
+    assert min(first, 2 * np.pi - first) < 0.2  # the clock starts at zero with the first cycle
+    step = np.angle(np.exp(1j * np.diff(angles[err.argmin(axis=1)])))
+    assert np.median(step) == pytest.approx(2 * np.pi * 0.02 / 0.5, rel=0.3)  # and advances Ts / P a cycle
+
+
 def test_an_actor_with_another_layout_is_refused(tmp_path, ros_env):
     small_actor(tmp_path / "other.npz", {**LAYOUT, "obs_layout": list(OBS_LAYOUT[:-1]) + ["imu_yaw"]})
-    out = subprocess.run([sys.executable, "-m", "agh_biped_control.nodes.ddpg_agent", "--ros-args", "-p",
-                          f"actor:={tmp_path / 'other.npz'}"], env=ros_env, capture_output=True, text=True,
-                         timeout=60)
-    assert out.returncode != 0
-    assert "Refusing to run" in out.stdout + out.stderr
+    small_actor(tmp_path / "clockless.npz", {**LAYOUT, "obs_layout": list(OBS_LAYOUT + PHASE_LAYOUT)})
+    for name in ("other.npz", "clockless.npz"):  # the second has the clock's inputs but no gait period
+        out = subprocess.run([sys.executable, "-m", "agh_biped_control.nodes.ddpg_agent", "--ros-args", "-p",
+                              f"actor:={tmp_path / name}"], env=ros_env, capture_output=True, text=True,
+                             timeout=60)
+        assert out.returncode != 0
+        assert "Refusing to run" in out.stdout + out.stderr

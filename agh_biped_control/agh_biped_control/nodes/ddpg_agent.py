@@ -2,12 +2,14 @@
 
 Loads ``actor`` (default: the committed ``config/walker_actor.npz``) and refuses to run, with a clear
 error, if its observation or action layout differs from :data:`~agh_biped_control.walker_layout.OBS_LAYOUT`
-/ ``ACT_LAYOUT``. Builds the observation from ``/joint_states`` and ``/odom`` (torso pitch from the
-orientation, its rate from the twist or, with ``use_imu``, from ``/imu``; ``x`` and ``z`` relative to the
-first odometry received, forward velocity in ``odom``), and publishes effort ``/joint_commands`` every
-``sample_time`` (default: the one the actor was trained at) on the node clock, from the first complete
-observation on (until then it sends nothing, so the simulator keeps holding the start pose). Zero
-torque once an input goes missing or older than ``stale_timeout``. Diagnostics at 1 Hz.
+(plus ``PHASE_LAYOUT`` for an actor trained with a gait clock) / ``ACT_LAYOUT``. Builds the observation
+from ``/joint_states`` and ``/odom`` (torso pitch from the orientation, its rate from the twist or, with
+``use_imu``, from ``/imu``; ``x`` and ``z`` relative to the first odometry received, forward velocity in
+``odom``; the gait clock, if any, runs on the node clock from the first complete observation, as it ran
+from the start of a training episode), and publishes effort ``/joint_commands`` every ``sample_time``
+(default: the one the actor was trained at) on the node clock, from the first complete observation on
+(until then it sends nothing, so the simulator keeps holding the start pose). Zero torque once an input
+goes missing or older than ``stale_timeout``. Diagnostics at 1 Hz.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from agh_biped_control.rl.agent import load_actor
-from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT
+from agh_biped_control.walker_layout import ACT_LAYOUT, obs_layout
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_state, to_joint_trajectory
 from biped_msgs_py.params import Param, declare_parameters
@@ -50,9 +52,11 @@ class DdpgAgent(Node):
         ])
         self.p = p
         self.net, meta = load_actor(resolve_path(p["actor"]))
-        if tuple(meta.get("obs_layout", ())) != OBS_LAYOUT or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
+        self.gait_period = float(meta.get("gait_period", 0.0))
+        layout = obs_layout(self.gait_period)
+        if tuple(meta.get("obs_layout", ())) != layout or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
             raise SystemExit(f"ddpg_agent: {p['actor']} was trained with observation {meta.get('obs_layout')} and "
-                             f"action {meta.get('act_layout')}; this node builds {list(OBS_LAYOUT)} -> "
+                             f"action {meta.get('act_layout')}; this node builds {list(layout)} -> "
                              f"{list(ACT_LAYOUT)}. Refusing to run.")
         self.limit = np.asarray(meta["torque_limit"], dtype=float)
         self.ts = p["sample_time"] or float(meta["sample_time"])
@@ -61,6 +65,7 @@ class DdpgAgent(Node):
         self.imu_rate: float | None = None
         self.stamp = {"joints": -math.inf, "odom": -math.inf, "imu": -math.inf}
         self.origin: tuple[float, float] | None = None
+        self.clock_start: float | None = None  # node time of the first policy cycle (gait clock zero)
         self.stale = self.refused = self.cycles = 0
         self.pub = self.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
@@ -70,7 +75,8 @@ class DdpgAgent(Node):
             self.create_subscription(Imu, topics.IMU, self._on_imu, topics.STATE_QOS)
         self.create_timer(self.ts, self._tick)
         self.create_timer(1.0, self._diagnostics)
-        self.get_logger().info(f"{meta.get('algo', '?')} actor {p['actor']}, {1.0 / self.ts:.0f} Hz")
+        clock = f", gait clock {self.gait_period:g} s" if self.gait_period else ""
+        self.get_logger().info(f"{meta.get('algo', '?')} actor {p['actor']}, {1.0 / self.ts:.0f} Hz{clock}")
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -108,7 +114,13 @@ class DdpgAgent(Node):
         qd = self.joints.ordered("velocity", AGH.joint_names, fill=0.0) if self.joints.velocity is not None \
             else np.zeros(4)
         x, z = o.pose.pose.position.x - self.origin[0], o.pose.pose.position.z - self.origin[1]
-        obs = np.array([pitch, rate, x, z, vx, *q, *qd], dtype=np.float32)
+        clock = ()
+        if self.gait_period:
+            if self.clock_start is None:
+                self.clock_start = now
+            angle = 2.0 * math.pi * (now - self.clock_start) / self.gait_period
+            clock = (math.sin(angle), math.cos(angle))
+        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *clock], dtype=np.float32)
         return obs if np.all(np.isfinite(obs)) else None
 
     def _tick(self) -> None:

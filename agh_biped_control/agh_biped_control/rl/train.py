@@ -153,6 +153,7 @@ class Trainer:
         """What a saved actor carries besides its weights: layouts, sample time, torque limits."""
         env_cfg = self.env.config()
         return {"obs_layout": env_cfg["obs_layout"], "act_layout": env_cfg["act_layout"],
+                "gait_period": self.env.gait_period,
                 "sample_time": self.env.sample_time, "torque_limit": self.env.limit.tolist()}
 
     def _evaluate(self) -> dict:
