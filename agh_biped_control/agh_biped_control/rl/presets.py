@@ -16,7 +16,14 @@ line overrides any of them. What differs, and why (measured in ``benchmarks/walk
   keeps bootstrapping across it); Ts = 0.02 s; actions scaled to 40 % of the 35 N m (14 N m is
   more than standing and stepping need; at full scale random and noisy torques throw the 6 kg torso
   over within 0.1-0.2 s, and in a 30k-step pilot only the 40 % run learnt to balance: it survived all
-  five 15 s evaluations at 30k steps, the full-scale run none).
+  five 15 s evaluations at 30k steps, the full-scale run none);
+- ``gait`` (TD3): ``walk`` plus a gait clock (period 0.8 s in the observation) and the periodic contact
+  reward (``k_contact`` 1 per step), ``k_vx`` 3 with the rewarded speed capped at 0.6 m/s, actions at
+  60 % of the limit. Seven variants of ``walk``'s reward, discount, noise and network (README, pilots
+  A-G) all ended standing or lunging: with fixed ankles this robot walks only with a stance/swing
+  rhythm (a SIMBICON-style state machine walks it at 50 Hz), which the 13-D state gives the policy no
+  way to keep; the clock gives it one, and the contact term pays for following it. 40 % of the limit
+  (14 N m) is too little for the hand-written walker, 60 % suffices.
 """
 
 from __future__ import annotations
