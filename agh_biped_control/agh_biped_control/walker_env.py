@@ -17,7 +17,9 @@ Gait clock (off by default): with ``gait_period`` P > 0 s the observation gains 
 contact term ``k_contact sin(2 pi t / P) (c_L - c_R)``, ``c`` = 1 while a foot carries more than 5 N: the
 first half of each period rewards standing on the left foot with the right one in the air, the second half
 the mirror image, and around the switches (sin near 0) double support costs nothing. Contacts enter the
-reward only, never the observation, so the policy needs nothing a robot lacks. Falls (|pitch| beyond
+reward only, never the observation, so the policy needs nothing a robot lacks. With ``contact_obs``
+the observation gains the two feet's contact flags
+(:data:`~agh_biped_control.walker_layout.CONTACT_LAYOUT`, before the clock). Falls (|pitch| beyond
 ``max_pitch`` or a height drop beyond ``max_drop``) are ``terminated``; the time limit ``episode_time``
 is ``truncated``. Each step holds the action for ``sample_time`` s (25 physics steps at 1 kHz by
 default). Deterministic given the seed passed to :meth:`reset`.
@@ -31,16 +33,19 @@ from dataclasses import asdict, dataclass
 import gymnasium as gym
 import numpy as np
 
-from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT, obs_layout
+from agh_biped_control.walker_layout import (
+    ACT_LAYOUT,
+    CONTACT_FORCE,
+    CONTACT_LAYOUT,
+    OBS_LAYOUT,
+    PHASE_LAYOUT,
+    obs_layout,
+)
 from biped_msgs_py.convert import JointVector
 from biped_msgs_py.robots import AGH
 from biped_sim_bridge.world import BipedWorld
 
-__all__ = ["ACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "RewardWeights", "WalkerEnv"]
-
-
-CONTACT_FORCE = 5.0
-"""Normal force in N above which a foot counts as on the ground (periodic contact reward)."""
+__all__ = ["ACT_LAYOUT", "CONTACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "RewardWeights", "WalkerEnv"]
 
 
 @dataclass
@@ -90,6 +95,8 @@ class WalkerEnv(gym.Env):
         Fraction of the motors' torque limit that an action of 1 asks for.
     gait_period
         Period of the gait clock in s (0: none, the thesis' 13-D observation).
+    contact_obs
+        Append the feet's contact flags to the observation.
     """
 
     metadata = {"render_modes": []}
@@ -97,7 +104,7 @@ class WalkerEnv(gym.Env):
     def __init__(self, *, sample_time: float = 0.025, episode_time: float = 15.0,
                  reward: RewardWeights | None = None, max_pitch: float = 0.8, max_drop: float = 0.15,
                  start_pose: dict[str, float] | None = None, init_noise: float = 0.01,
-                 action_scale: float = 1.0, gait_period: float = 0.0) -> None:
+                 action_scale: float = 1.0, gait_period: float = 0.0, contact_obs: bool = False) -> None:
         if not 0.0 < action_scale <= 1.0:
             raise ValueError("action_scale must be in (0, 1]")
         if not (math.isfinite(gait_period) and gait_period >= 0.0):
@@ -114,7 +121,8 @@ class WalkerEnv(gym.Env):
         self.limit = AGH.effort_limit.astype(float) * action_scale
         self.action_scale = action_scale
         self.gait_period = float(gait_period)
-        self.obs_layout = obs_layout(self.gait_period)
+        self.contact_obs = bool(contact_obs)
+        self.obs_layout = obs_layout(self.gait_period, self.contact_obs)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(self.obs_layout),), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(ACT_LAYOUT),), np.float32)
         w = self.world
@@ -129,6 +137,7 @@ class WalkerEnv(gym.Env):
         return {"sample_time": self.sample_time, "episode_time": self.episode_time, "max_pitch": self.max_pitch,
                 "max_drop": self.max_drop, "start_pose": self.start_pose, "init_noise": self.init_noise,
                 "action_scale": self.action_scale, "gait_period": self.gait_period,
+                "contact_obs": self.contact_obs,
                 "reward": asdict(self.reward_weights), "obs_layout": list(self.obs_layout),
                 "act_layout": list(ACT_LAYOUT)}
 
@@ -151,6 +160,7 @@ class WalkerEnv(gym.Env):
         self._origin = np.array([rails[0][0], rails[1][0]])
         self._torque = np.zeros(4)
         self._t = 0.0
+        w.refresh_contacts()  # no contact points of the previous episode carried into this one
         return self._observe(), {}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -171,8 +181,7 @@ class WalkerEnv(gym.Env):
         fell = abs(pitch) > self.max_pitch or -z > self.max_drop or not np.all(np.isfinite(obs))
         reward -= rw.k_fall * fell
         if rw.k_contact:
-            force = w.contact_forces()
-            c_l, c_r = (float(force[side][2] > CONTACT_FORCE) for side in ("left", "right"))
+            c_l, c_r = self.foot_contacts()
             clock = math.sin(2.0 * math.pi * (self._t - self.sample_time) / self.gait_period)  # as the policy saw it
             reward += rw.k_contact * clock * (c_l - c_r)
         truncated = not fell and self._t >= self.episode_time - 1e-9
@@ -184,14 +193,20 @@ class WalkerEnv(gym.Env):
         self.world.close()
 
     # --- observation ---------------------------------------------------------------------------
+    def foot_contacts(self) -> tuple[float, float]:
+        """Left and right contact flags: 1.0 while the foot carries more than ``CONTACT_FORCE`` N."""
+        force = self.world.contact_forces()
+        return float(force["left"][2] > CONTACT_FORCE), float(force["right"][2] > CONTACT_FORCE)
+
     def _observe(self) -> np.ndarray:
         w = self.world
         rails = w.pb.getJointStates(w.body, self._rails)
         js = w.joint_vector()
         (x, vx), (z, _), (pitch, pitch_rate) = ((s[0], s[1]) for s in rails)
+        contacts = self.foot_contacts() if self.contact_obs else ()
         clock = ()
         if self.gait_period:
             angle = 2.0 * math.pi * self._t / self.gait_period
             clock = (math.sin(angle), math.cos(angle))
         return np.array([pitch, pitch_rate, x - self._origin[0], z - self._origin[1], vx, *js.position,
-                         *js.velocity, *clock], dtype=np.float32)
+                         *js.velocity, *contacts, *clock], dtype=np.float32)

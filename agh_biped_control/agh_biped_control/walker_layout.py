@@ -5,7 +5,7 @@ Kept apart from :mod:`agh_biped_control.walker_env` so the policy node needs no 
 
 from __future__ import annotations
 
-__all__ = ["ACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "obs_layout"]
+__all__ = ["ACT_LAYOUT", "CONTACT_FORCE", "CONTACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "obs_layout"]
 
 OBS_LAYOUT = ("torso_pitch", "torso_pitch_rate", "x", "z", "v_x", "l_hip", "l_knee", "r_hip", "r_knee",
               "l_hip_rate", "l_knee_rate", "r_hip_rate", "r_knee_rate")
@@ -20,6 +20,18 @@ PHASE_LAYOUT = ("gait_phase_sin", "gait_phase_cos")
 since the episode (or, on the robot, the policy) started."""
 
 
-def obs_layout(gait_period: float = 0.0) -> tuple[str, ...]:
-    """The observation layout: :data:`OBS_LAYOUT`, plus :data:`PHASE_LAYOUT` when ``gait_period`` > 0 s."""
-    return OBS_LAYOUT + PHASE_LAYOUT if gait_period > 0.0 else OBS_LAYOUT
+CONTACT_FORCE = 5.0
+"""Normal force in N above which a foot counts as on the ground (contact flags, periodic contact reward)."""
+
+CONTACT_LAYOUT = ("l_foot_contact", "r_foot_contact")
+"""Foot contact flags appended when asked for: 1 while the foot carries more than 5 N, else 0 (on the
+robot: ``/foot_contact/left`` and ``/right``)."""
+
+
+def obs_layout(gait_period: float = 0.0, contacts: bool = False) -> tuple[str, ...]:
+    """Return the observation layout.
+
+    :data:`OBS_LAYOUT`, then :data:`CONTACT_LAYOUT` with ``contacts``, then :data:`PHASE_LAYOUT` when
+    ``gait_period`` > 0 s.
+    """
+    return OBS_LAYOUT + (CONTACT_LAYOUT if contacts else ()) + (PHASE_LAYOUT if gait_period > 0.0 else ())

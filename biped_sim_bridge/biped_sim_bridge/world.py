@@ -161,6 +161,16 @@ class BipedWorld:
         self.standing_height = float(self._base_pose()[0][2])
         self._last_v = np.zeros(3)
         self._last_v_time = self.time
+        self.refresh_contacts()
+
+    def refresh_contacts(self) -> None:
+        """Recompute the contact cache for the present pose.
+
+        PyBullet keeps the contact points of the last step across ``resetJointState``; the next step
+        warm-starts from them, so without this what happened before a reset leaks into the steps after
+        it and two runs from the same seed can differ.
+        """
+        self.pb.performCollisionDetection()
 
     def _lowest_sole(self) -> float:
         """Lowest z of either foot's collision box in m, less a 1 mm gap."""

@@ -4,12 +4,13 @@ import time
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from agh_biped_control.rl.td3 import TD3
-from agh_biped_control.walker_layout import ACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT
+from agh_biped_control.walker_layout import ACT_LAYOUT, CONTACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT
 from biped_msgs_py import topics
 from biped_msgs_py.convert import JointVector, to_joint_state
 from biped_msgs_py.robots import AGH
@@ -26,14 +27,22 @@ def small_actor(path, layout=LAYOUT, gain=30.0):
     return agent
 
 
-def constant_inputs(ros, q):
-    """A probe that streams constant joint states and odometry for 1.5 s; returns the commands it saw."""
+def constant_inputs(ros, q, contacts=None):
+    """A probe that streams constant joint states and odometry (and foot forces ``contacts``, N) for 1.5 s;
+    returns the commands it saw."""
     probe = ros.node()
     cmds = []
     probe.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, cmds.append, 500)
     pub_js = probe.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
     pub_odom = probe.create_publisher(Odometry, topics.ODOM, topics.STATE_QOS)
     ros.wait_for(lambda: pub_js.get_subscription_count() > 0 and pub_odom.get_subscription_count() > 0)
+    feet = []
+    if contacts is not None:
+        for topic, force in zip((topics.FOOT_CONTACT_LEFT, topics.FOOT_CONTACT_RIGHT), contacts, strict=True):
+            msg = WrenchStamped()
+            msg.wrench.force.z = force
+            feet.append((probe.create_publisher(WrenchStamped, topic, topics.STATE_QOS), msg))
+        ros.wait_for(lambda: all(p.get_subscription_count() > 0 for p, _ in feet))
     js = to_joint_state(JointVector(AGH.joint_names, q, [0.0] * 4))
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
@@ -41,6 +50,8 @@ def constant_inputs(ros, q):
     while time.monotonic() < t_end:
         pub_js.publish(js)
         pub_odom.publish(odom)
+        for pub, msg in feet:
+            pub.publish(msg)
         time.sleep(0.01)
     return cmds
 
@@ -79,6 +90,21 @@ def test_the_gait_clock_runs_from_the_first_cycle(ros, start_node, tmp_path):
     assert min(first, 2 * np.pi - first) < 0.2  # the clock starts at zero with the first cycle
     step = np.angle(np.exp(1j * np.diff(angles[err.argmin(axis=1)])))
     assert np.median(step) == pytest.approx(2 * np.pi * 0.02 / 0.5, rel=0.3)  # and advances Ts / P a cycle
+
+
+def test_foot_contacts_enter_the_observation(ros, start_node, tmp_path):
+    layout = {**LAYOUT, "obs_layout": list(OBS_LAYOUT + CONTACT_LAYOUT)}
+    agent = small_actor(tmp_path / "feet.npz", layout, gain=4.0)
+    start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "feet.npz"))
+    q = [0.1, 0.2, -0.3, 0.7]
+    cmds = constant_inputs(ros, q, contacts=(40.0, 2.0))  # left foot down, right one (2 N < 5 N) in the air
+    live = [c for c in cmds if any(c.points[0].effort)]
+    assert live
+    obs = np.array([0, 0, 0, 0, 0, *q, 0, 0, 0, 0, 1.0, 0.0], dtype=np.float32)
+    np.testing.assert_allclose(live[-1].points[0].effort, np.clip(agent.act(obs), -1, 1) * 14.0, atol=1e-4)
+    swapped = obs.copy()
+    swapped[-2:] = (0.0, 1.0)
+    assert np.abs(agent.act(swapped) - agent.act(obs)).max() > 1e-3  # so the flags did matter
 
 
 def test_an_actor_with_another_layout_is_refused(tmp_path, ros_env):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from agh_biped_control.walker_env import OBS_LAYOUT, PHASE_LAYOUT, RewardWeights, WalkerEnv
+from agh_biped_control.walker_env import CONTACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT, RewardWeights, WalkerEnv
 
 
 @pytest.fixture
@@ -140,3 +140,35 @@ def test_the_gait_clock_extends_the_observation_and_rewards_the_contact_pattern(
         WalkerEnv(gait_period=-0.1)
     with pytest.raises(ValueError):
         RewardWeights(k_contact=float("nan"))
+
+
+def test_contact_flags_join_the_observation_before_the_clock():
+    e = WalkerEnv(contact_obs=True, gait_period=0.8)
+    try:
+        assert e.obs_layout == OBS_LAYOUT + CONTACT_LAYOUT + PHASE_LAYOUT and e.observation_space.shape == (17,)
+        obs, _ = e.reset(seed=2)
+        assert tuple(obs[13:15]) == e.foot_contacts() == (0.0, 0.0)  # placed 1 mm above the ground
+        seen = set()
+        for _ in range(30):
+            obs, _, term, _, _ = e.step(np.zeros(4))
+            assert tuple(obs[13:15]) == e.foot_contacts()
+            seen.add(tuple(obs[13:15]))
+            if term:
+                break
+        assert len(seen) > 1  # the flags follow the feet
+    finally:
+        e.close()
+
+
+def test_nothing_before_a_reset_leaks_into_the_steps_after_it(env):
+    """PyBullet keeps its contact points across joint resets; a reset must not inherit them."""
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        env.reset(seed=int(rng.integers(1000)))
+        for _ in range(int(rng.integers(0, 40))):  # some history
+            env.step(rng.uniform(-1, 1, 4))
+        a = rng.uniform(-1, 1, 4)
+        env.reset(seed=123)
+        first = env.step(a)[0]
+        env.reset(seed=123)
+        np.testing.assert_array_equal(env.step(a)[0], first)

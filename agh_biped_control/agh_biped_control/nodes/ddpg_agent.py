@@ -2,13 +2,15 @@
 
 Loads ``actor`` (default: the committed ``config/walker_actor.npz``) and refuses to run, with a clear
 error, if its observation or action layout differs from :data:`~agh_biped_control.walker_layout.OBS_LAYOUT`
-(plus ``PHASE_LAYOUT`` for an actor trained with a gait clock) / ``ACT_LAYOUT``. Builds the observation
-from ``/joint_states`` and ``/odom`` (torso pitch from the orientation, its rate from the twist or, with
-``use_imu``, from ``/imu``; ``x`` and ``z`` relative to the first odometry received, forward velocity in
-``odom``; the gait clock, if any, runs on the node clock from the first complete observation, as it ran
-from the start of a training episode), and publishes effort ``/joint_commands`` every ``sample_time``
-(default: the one the actor was trained at) on the node clock, from the first complete observation on
-(until then it sends nothing, so the simulator keeps holding the start pose). Zero torque once an input
+(plus ``CONTACT_LAYOUT`` and ``PHASE_LAYOUT`` for an actor trained with foot contacts or a gait clock) /
+``ACT_LAYOUT``. Builds the observation from ``/joint_states`` and ``/odom``, and for contacts
+``/foot_contact/left`` and ``/right`` (a foot is down while its normal force exceeds 5 N): torso pitch
+from the orientation, its rate from the twist or, with ``use_imu``, from ``/imu``; ``x`` and ``z``
+relative to the first odometry received, forward velocity in ``odom``; the gait clock, if any, runs on
+the node clock from the first complete observation, as it ran from the start of a training episode.
+It publishes effort ``/joint_commands`` every ``sample_time`` (default: the one the actor was trained
+at) on the node clock, from the first complete observation on (until then it sends nothing, so the
+simulator keeps holding the start pose). Zero torque once an input
 goes missing or older than ``stale_timeout``. Diagnostics at 1 Hz.
 """
 
@@ -18,13 +20,14 @@ import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from agh_biped_control.rl.agent import load_actor
-from agh_biped_control.walker_layout import ACT_LAYOUT, obs_layout
+from agh_biped_control.walker_layout import ACT_LAYOUT, CONTACT_FORCE, CONTACT_LAYOUT, obs_layout
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_state, to_joint_trajectory
 from biped_msgs_py.params import Param, declare_parameters
@@ -53,7 +56,8 @@ class DdpgAgent(Node):
         self.p = p
         self.net, meta = load_actor(resolve_path(p["actor"]))
         self.gait_period = float(meta.get("gait_period", 0.0))
-        layout = obs_layout(self.gait_period)
+        self.use_contacts = CONTACT_LAYOUT[0] in meta.get("obs_layout", ())
+        layout = obs_layout(self.gait_period, self.use_contacts)
         if tuple(meta.get("obs_layout", ())) != layout or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
             raise SystemExit(f"ddpg_agent: {p['actor']} was trained with observation {meta.get('obs_layout')} and "
                              f"action {meta.get('act_layout')}; this node builds {list(layout)} -> "
@@ -63,7 +67,9 @@ class DdpgAgent(Node):
         self.joints: JointVector | None = None
         self.odom: Odometry | None = None
         self.imu_rate: float | None = None
-        self.stamp = {"joints": -math.inf, "odom": -math.inf, "imu": -math.inf}
+        self.stamp = {"joints": -math.inf, "odom": -math.inf, "imu": -math.inf, "left": -math.inf,
+                      "right": -math.inf}
+        self.contact = {"left": 0.0, "right": 0.0}
         self.origin: tuple[float, float] | None = None
         self.clock_start: float | None = None  # node time of the first policy cycle (gait clock zero)
         self.stale = self.refused = self.cycles = 0
@@ -73,6 +79,10 @@ class DdpgAgent(Node):
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.STATE_QOS)
         if p["use_imu"]:
             self.create_subscription(Imu, topics.IMU, self._on_imu, topics.STATE_QOS)
+        if self.use_contacts:
+            for side, topic in (("left", topics.FOOT_CONTACT_LEFT), ("right", topics.FOOT_CONTACT_RIGHT)):
+                self.create_subscription(WrenchStamped, topic, lambda m, side=side: self._on_contact(side, m),
+                                         topics.STATE_QOS)
         self.create_timer(self.ts, self._tick)
         self.create_timer(1.0, self._diagnostics)
         clock = f", gait clock {self.gait_period:g} s" if self.gait_period else ""
@@ -96,13 +106,19 @@ class DdpgAgent(Node):
             self.origin = (msg.pose.pose.position.x, msg.pose.pose.position.z)
         self.stamp["odom"] = self._now()
 
+    def _on_contact(self, side: str, msg: WrenchStamped) -> None:
+        self.contact[side] = float(msg.wrench.force.z > CONTACT_FORCE)
+        self.stamp[side] = self._now()
+
     def _on_imu(self, msg: Imu) -> None:
         self.imu_rate = msg.angular_velocity.y
         self.stamp["imu"] = self._now()
 
     def observation(self) -> np.ndarray | None:
         """The policy's input, or None while an input is missing or stale."""
-        now, needed = self._now(), ["joints", "odom"] + (["imu"] if self.p["use_imu"] else [])
+        needed = ["joints", "odom"] + (["imu"] if self.p["use_imu"] else []) + \
+            (["left", "right"] if self.use_contacts else [])
+        now = self._now()
         if any(now - self.stamp[k] > self.p["stale_timeout"] for k in needed) or self.joints is None:
             return None
         o = self.odom
@@ -120,7 +136,8 @@ class DdpgAgent(Node):
                 self.clock_start = now
             angle = 2.0 * math.pi * (now - self.clock_start) / self.gait_period
             clock = (math.sin(angle), math.cos(angle))
-        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *clock], dtype=np.float32)
+        contacts = (self.contact["left"], self.contact["right"]) if self.use_contacts else ()
+        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *contacts, *clock], dtype=np.float32)
         return obs if np.all(np.isfinite(obs)) else None
 
     def _tick(self) -> None:
