@@ -10,7 +10,10 @@ reaction. All loops are PD at the caller's rate. Hip angles follow the robot's c
 swings the leg backwards), torso pitch positive leaning forwards.
 
 It exists to show that the simulated robot, with its ankles fixed to the shanks, can walk at 50 Hz
-under the motors' limits, and as a baseline for the learnt policies (``benchmarks/walker_learning.py``).
+under the motors' limits, as a baseline for the learnt policies, and as the demonstrator whose
+noisy episodes seed the replay memory of the ``demo`` training preset. The default gains come from a
+random search (from rest, 3 seeds, 15 s episodes at 50 Hz): they walk about 7 m in 15 s from a
+standing start with 35 N m or with 21 N m (60 % of the limit) per joint.
 """
 
 from __future__ import annotations
@@ -53,10 +56,10 @@ class Simbicon:
         Largest torque per joint in N m.
     """
 
-    def __init__(self, *, step_time: float = 0.418, a0: float = 0.356, c_d: float = 0.335, c_v: float = 0.327,
-                 swing_knee: float = 1.025, swing_knee_late: float = 0.290, swing_fraction: float = 0.5,
-                 stance_knee: float = 0.190, torso_pitch: float = 0.070, kp: float = 21.1, kd: float = 1.27,
-                 kp_torso: float = 31.7, kd_torso: float = 1.50, thigh: float = 0.30, shank: float = 0.30,
+    def __init__(self, *, step_time: float = 0.38, a0: float = 0.334, c_d: float = 1.205, c_v: float = 0.099,
+                 swing_knee: float = 0.996, swing_knee_late: float = 0.206, swing_fraction: float = 0.603,
+                 stance_knee: float = 0.189, torso_pitch: float = 0.209, kp: float = 17.36, kd: float = 1.905,
+                 kp_torso: float = 56.85, kd_torso: float = 0.666, thigh: float = 0.30, shank: float = 0.30,
                  torque_limit: float = 35.0) -> None:
         if step_time <= 0.0 or not 0.0 < swing_fraction < 1.0 or torque_limit <= 0.0:
             raise ValueError("step_time and torque_limit must be positive, swing_fraction in (0, 1)")

@@ -7,21 +7,18 @@ from agh_biped_control.simbicon import Simbicon
 from agh_biped_control.walker_env import WalkerEnv
 
 
-def walk(controller: Simbicon, push: float = 0.4, seconds: float = 15.0) -> tuple[dict, Simbicon]:
-    """Run the controller on the walker at 50 Hz after a forward push of ``push`` m/s."""
-    env = WalkerEnv(sample_time=0.02, action_scale=1.0, init_noise=0.0)
+def walk(controller: Simbicon, seconds: float = 15.0, scale: float = 1.0, seed: int = 0) -> tuple[dict, Simbicon]:
+    """Run the controller on the walker at 50 Hz from its standing start."""
+    env = WalkerEnv(sample_time=0.02, action_scale=scale)
     try:
-        obs, _ = env.reset(seed=0)
+        obs, _ = env.reset(seed=seed)
         w = env.world
-        obs, *_ = env.step(np.zeros(4))  # releases the start-pose hold
-        rail = env._rails[0]
-        w.pb.resetJointState(w.body, rail, w.pb.getJointState(w.body, rail)[0], push)
         info = {}
         for _ in range(int(seconds / env.sample_time)):
             swing = ("left", "right")[1 - controller.stance]
             tau = controller.step(float(obs[0]), float(obs[1]), float(obs[4]), obs[5:9], obs[9:13], env.sample_time,
                                   swing_contact=bool(w.contact_forces()[swing][2] > 5.0))
-            assert np.all(np.abs(tau) <= 35.0)
+            assert np.all(np.abs(tau) <= controller.torque_limit)
             obs, _, term, _, info = env.step(tau / env.limit)
             if term:
                 break
@@ -30,10 +27,11 @@ def walk(controller: Simbicon, push: float = 0.4, seconds: float = 15.0) -> tupl
         env.close()
 
 
-def test_the_baseline_walks_the_agh_biped_at_50_hz():
-    info, c = walk(Simbicon())
+@pytest.mark.parametrize("scale", [1.0, 0.6])
+def test_the_baseline_walks_the_agh_biped_at_50_hz(scale):
+    info, c = walk(Simbicon(torque_limit=35.0 * scale), scale=scale, seed=3)
     assert not info["fell"] and info["time"] > 14.99
-    assert info["x"] > 3.0, f"walked {info['x']:.2f} m"
+    assert info["x"] > 5.0, f"walked {info['x']:.2f} m"
     assert c.steps > 30  # by stepping, one leg after the other
 
 
