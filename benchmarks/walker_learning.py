@@ -1,4 +1,4 @@
-"""DDPG (the thesis' settings) and TD3 (the ``gait`` preset) learning to walk the simulated AGH biped.
+"""DDPG (the thesis' settings) and TD3 (the ``demo`` preset) learning to walk the simulated AGH biped.
 
 Seeds run in parallel, one process per core, single-threaded BLAS; each run trains up to ``--steps``
 environment steps or ``--minutes`` of wall time, whichever comes first, then evaluates its last
@@ -6,7 +6,8 @@ policy without noise on 5 fixed-seed episodes. Runs are folders under ``out/walk
 resume from their checkpoints, so a killed benchmark continues where it stopped. Prints JSON keyed
 ``ddpg`` and ``td3``, each a list of ``{"steps_to_first_full_episode", "wall_s", "eval_distance_m":
 [5 values], "eval_survived": k}``. Goal: in at least 2 of 3 TD3 seeds, 4 of 5 evaluation episodes
-last 15 s and travel >= 3 m (stretch 5 m).
+last 15 s and travel >= 3 m (stretch 5 m). ``--ddpg-from RESULT.json`` takes the ``ddpg`` entry from an
+earlier full run instead of training it again (an hour of a core; the ``settings`` say where it came from).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import os
 os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = "1"
 
 import argparse  # noqa: E402
+import json  # noqa: E402
 import multiprocessing as mp  # noqa: E402
 import shutil  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -59,23 +61,32 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--minutes", type=float, default=60.0)
     parser.add_argument("--td3-seeds", type=int, default=3)
-    parser.add_argument("--td3-preset", choices=sorted(PRESETS), default="gait")
+    parser.add_argument("--td3-preset", choices=sorted(PRESETS), default="demo")
+    parser.add_argument("--ddpg-from", type=Path, default=None,
+                        help="take the ddpg entry from this earlier result JSON instead of training it again")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ns = parser.parse_args()
     steps = 3000 if ns.quick else ns.steps
     if ns.quick:
         shutil.rmtree(OUT / "quick", ignore_errors=True)  # a quick run always starts afresh
     jobs = [(ns.td3_preset, s, steps, ns.minutes, ns.quick) for s in range(ns.td3_seeds)]
-    jobs.append(("thesis", 0, steps, ns.minutes, ns.quick))
+    earlier = json.loads(ns.ddpg_from.read_text()) if ns.ddpg_from else None
+    if earlier is None:
+        jobs.append(("thesis", 0, steps, ns.minutes, ns.quick))
     with mp.get_context("spawn").Pool(min(ns.workers, len(jobs))) as pool:
         runs = pool.map(job, jobs, chunksize=1)
-    td3, ddpg = runs[:-1], runs[-1:]
+    td3, ddpg = runs[:ns.td3_seeds], runs[ns.td3_seeds:]
+    if earlier is not None:
+        ddpg = earlier["result"]["ddpg"]
     result = {"ddpg": ddpg, "td3": td3,
               "goal": {"td3_seeds_meeting_3m": sum(meets(r, 3.0) for r in td3),
                        "td3_seeds_meeting_5m": sum(meets(r, 5.0) for r in td3),
                        "targets": "4 of 5 eval episodes last 15 s and travel >= 3 m, in >= 2 of 3 TD3 seeds"},
               "settings": {"steps": steps, "minutes": ns.minutes, "workers": ns.workers,
-                           "presets": {"ddpg": "thesis", "td3": ns.td3_preset}}}
+                           "presets": {"ddpg": "thesis", "td3": ns.td3_preset},
+                           "ddpg_from": None if earlier is None else {
+                               "file": str(ns.ddpg_from), "date": earlier.get("date"),
+                               "git_commit": earlier.get("git_commit")}}}
     if not ns.quick:
         best = max(td3, key=lambda r: (r["eval_survived"], sorted(r["eval_distance_m"])[1]))
         shutil.copy(REPO / best["run"] / "actor_final.npz", RESULTS / "walker_actor_best.npz")

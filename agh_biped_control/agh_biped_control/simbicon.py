@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from agh_biped_control.gait_phase import GaitPhase
+
 __all__ = ["Simbicon"]
 
 HIP, KNEE = (0, 2), (1, 3)  # canonical joint order: l_hip, l_knee, r_hip, r_knee
@@ -72,9 +74,18 @@ class Simbicon:
 
     def reset(self, stance: int = 0) -> None:
         """Start a step with leg ``stance`` (0 left, 1 right) on the ground."""
-        self.stance = stance
-        self.phase_time = 0.0
-        self.steps = 0
+        self.phase = GaitPhase(step_time=self.step_time)
+        self.phase.reset(stance)
+
+    @property
+    def stance(self) -> int:
+        """The stance leg (0 left, 1 right)."""
+        return self.phase.stance
+
+    @property
+    def steps(self) -> int:
+        """Steps taken since :meth:`reset`."""
+        return self.phase.steps
 
     def hip_ahead(self, pitch: float, q: np.ndarray, leg: int) -> float:
         """Horizontal distance in m of the hip ahead of leg ``leg``'s ankle (planar kinematics)."""
@@ -99,18 +110,17 @@ class Simbicon:
         swing_contact
             The swing foot touches the ground (ends the step once past half of it).
         """
-        if self.phase_time > self.step_time or (swing_contact and self.phase_time > 0.5 * self.step_time):
-            self.stance, self.phase_time = 1 - self.stance, 0.0
-            self.steps += 1
-        st, sw = self.stance, 1 - self.stance
+        self.phase.observe(swing_contact)
+        st, sw = self.phase.stance, self.phase.swing
         d = self.hip_ahead(pitch, q, st)
         alpha = self.a0 + self.c_d * d + self.c_v * vx
         tau = np.zeros(4)
         tau[HIP[sw]] = self.kp * (-alpha - pitch - q[HIP[sw]]) - self.kd * qd[HIP[sw]]
-        knee = self.swing_knee if self.phase_time < self.swing_fraction * self.step_time else self.swing_knee_late
+        early = self.phase.phase_time < self.swing_fraction * self.step_time
+        knee = self.swing_knee if early else self.swing_knee_late
         tau[KNEE[sw]] = self.kp * (knee - q[KNEE[sw]]) - self.kd * qd[KNEE[sw]]
         tau[KNEE[st]] = self.kp * (self.stance_knee - q[KNEE[st]]) - self.kd * qd[KNEE[st]]
         torso = -self.kp_torso * (pitch - self.torso_pitch) - self.kd_torso * pitch_rate
         tau[HIP[st]] = -torso - tau[HIP[sw]]
-        self.phase_time += dt
+        self.phase.advance(dt)
         return np.clip(tau, -self.torque_limit, self.torque_limit)

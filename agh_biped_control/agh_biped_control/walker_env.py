@@ -19,7 +19,9 @@ first half of each period rewards standing on the left foot with the right one i
 the mirror image, and around the switches (sin near 0) double support costs nothing. Contacts enter the
 reward only, never the observation, so the policy needs nothing a robot lacks. With ``contact_obs``
 the observation gains the two feet's contact flags
-(:data:`~agh_biped_control.walker_layout.CONTACT_LAYOUT`, before the clock). Falls (|pitch| beyond
+(:data:`~agh_biped_control.walker_layout.CONTACT_LAYOUT`, before the clock), and with ``stance_obs``
+the state of a :class:`~agh_biped_control.gait_phase.GaitPhase` driven by those contacts (which leg
+stands, and for how long; after the contact flags). Falls (|pitch| beyond
 ``max_pitch`` or a height drop beyond ``max_drop``) are ``terminated``; the time limit ``episode_time``
 is ``truncated``. Each step holds the action for ``sample_time`` s (25 physics steps at 1 kHz by
 default). Deterministic given the seed passed to :meth:`reset`.
@@ -33,6 +35,7 @@ from dataclasses import asdict, dataclass
 import gymnasium as gym
 import numpy as np
 
+from agh_biped_control.gait_phase import GaitPhase
 from agh_biped_control.walker_layout import (
     ACT_LAYOUT,
     CONTACT_FORCE,
@@ -97,6 +100,10 @@ class WalkerEnv(gym.Env):
         Period of the gait clock in s (0: none, the thesis' 13-D observation).
     contact_obs
         Append the feet's contact flags to the observation.
+    stance_obs
+        Append the stance leg and the time since it changed (a :class:`GaitPhase` on the contacts).
+    stance_step_time
+        That machine's longest step in s.
     """
 
     metadata = {"render_modes": []}
@@ -104,7 +111,8 @@ class WalkerEnv(gym.Env):
     def __init__(self, *, sample_time: float = 0.025, episode_time: float = 15.0,
                  reward: RewardWeights | None = None, max_pitch: float = 0.8, max_drop: float = 0.15,
                  start_pose: dict[str, float] | None = None, init_noise: float = 0.01,
-                 action_scale: float = 1.0, gait_period: float = 0.0, contact_obs: bool = False) -> None:
+                 action_scale: float = 1.0, gait_period: float = 0.0, contact_obs: bool = False,
+                 stance_obs: bool = False, stance_step_time: float = 0.38) -> None:
         if not 0.0 < action_scale <= 1.0:
             raise ValueError("action_scale must be in (0, 1]")
         if not (math.isfinite(gait_period) and gait_period >= 0.0):
@@ -122,7 +130,9 @@ class WalkerEnv(gym.Env):
         self.action_scale = action_scale
         self.gait_period = float(gait_period)
         self.contact_obs = bool(contact_obs)
-        self.obs_layout = obs_layout(self.gait_period, self.contact_obs)
+        self.stance_obs = bool(stance_obs)
+        self.phase = GaitPhase(step_time=stance_step_time)
+        self.obs_layout = obs_layout(self.gait_period, self.contact_obs, self.stance_obs)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(self.obs_layout),), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(ACT_LAYOUT),), np.float32)
         w = self.world
@@ -137,7 +147,8 @@ class WalkerEnv(gym.Env):
         return {"sample_time": self.sample_time, "episode_time": self.episode_time, "max_pitch": self.max_pitch,
                 "max_drop": self.max_drop, "start_pose": self.start_pose, "init_noise": self.init_noise,
                 "action_scale": self.action_scale, "gait_period": self.gait_period,
-                "contact_obs": self.contact_obs,
+                "contact_obs": self.contact_obs, "stance_obs": self.stance_obs,
+                "stance_step_time": self.phase.step_time,
                 "reward": asdict(self.reward_weights), "obs_layout": list(self.obs_layout),
                 "act_layout": list(ACT_LAYOUT)}
 
@@ -161,6 +172,7 @@ class WalkerEnv(gym.Env):
         self._torque = np.zeros(4)
         self._t = 0.0
         w.refresh_contacts()  # no contact points of the previous episode carried into this one
+        self.phase.reset(0)
         return self._observe(), {}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -169,6 +181,7 @@ class WalkerEnv(gym.Env):
         torque = a * self.limit
         w = self.world
         w.apply_command(JointVector(AGH.joint_names, effort=torque))
+        self.phase.advance(self.sample_time)
         w.step(self.substeps)
         self._t += self.sample_time
         obs = self._observe()
@@ -203,10 +216,15 @@ class WalkerEnv(gym.Env):
         rails = w.pb.getJointStates(w.body, self._rails)
         js = w.joint_vector()
         (x, vx), (z, _), (pitch, pitch_rate) = ((s[0], s[1]) for s in rails)
-        contacts = self.foot_contacts() if self.contact_obs else ()
+        feet = self.foot_contacts() if self.contact_obs or self.stance_obs else (0.0, 0.0)
+        contacts = feet if self.contact_obs else ()
+        stance = ()
+        if self.stance_obs:
+            self.phase.observe(bool(feet[self.phase.swing]))
+            stance = self.phase.features()
         clock = ()
         if self.gait_period:
             angle = 2.0 * math.pi * self._t / self.gait_period
             clock = (math.sin(angle), math.cos(angle))
         return np.array([pitch, pitch_rate, x - self._origin[0], z - self._origin[1], vx, *js.position,
-                         *js.velocity, *contacts, *clock], dtype=np.float32)
+                         *js.velocity, *contacts, *stance, *clock], dtype=np.float32)

@@ -5,6 +5,8 @@ Kept apart from :mod:`agh_biped_control.walker_env` so the policy node needs no 
 
 from __future__ import annotations
 
+from agh_biped_control.gait_phase import STANCE_LAYOUT
+
 __all__ = ["ACT_LAYOUT", "CONTACT_FORCE", "CONTACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "obs_layout"]
 
 OBS_LAYOUT = ("torso_pitch", "torso_pitch_rate", "x", "z", "v_x", "l_hip", "l_knee", "r_hip", "r_knee",
@@ -28,10 +30,12 @@ CONTACT_LAYOUT = ("l_foot_contact", "r_foot_contact")
 robot: ``/foot_contact/left`` and ``/right``)."""
 
 
-def obs_layout(gait_period: float = 0.0, contacts: bool = False) -> tuple[str, ...]:
+def obs_layout(gait_period: float = 0.0, contacts: bool = False, stance: bool = False) -> tuple[str, ...]:
     """Return the observation layout.
 
-    :data:`OBS_LAYOUT`, then :data:`CONTACT_LAYOUT` with ``contacts``, then :data:`PHASE_LAYOUT` when
+    :data:`OBS_LAYOUT`, then :data:`CONTACT_LAYOUT` with ``contacts``, then
+    :data:`~agh_biped_control.gait_phase.STANCE_LAYOUT` with ``stance``, then :data:`PHASE_LAYOUT` when
     ``gait_period`` > 0 s.
     """
-    return OBS_LAYOUT + (CONTACT_LAYOUT if contacts else ()) + (PHASE_LAYOUT if gait_period > 0.0 else ())
+    return (OBS_LAYOUT + (CONTACT_LAYOUT if contacts else ()) + (STANCE_LAYOUT if stance else ())
+            + (PHASE_LAYOUT if gait_period > 0.0 else ()))

@@ -9,6 +9,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from agh_biped_control.gait_phase import STANCE_LAYOUT
 from agh_biped_control.rl.td3 import TD3
 from agh_biped_control.walker_layout import ACT_LAYOUT, CONTACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT
 from biped_msgs_py import topics
@@ -105,6 +106,27 @@ def test_foot_contacts_enter_the_observation(ros, start_node, tmp_path):
     swapped = obs.copy()
     swapped[-2:] = (0.0, 1.0)
     assert np.abs(agent.act(swapped) - agent.act(obs)).max() > 1e-3  # so the flags did matter
+
+
+def test_the_stance_state_runs_on_the_contacts(ros, start_node, tmp_path):
+    layout = {**LAYOUT, "obs_layout": list(OBS_LAYOUT + CONTACT_LAYOUT + STANCE_LAYOUT), "stance_step_time": 0.3}
+    agent = small_actor(tmp_path / "stance.npz", layout, gain=4.0)
+    start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "stance.npz"))
+    q = [0.1, 0.2, -0.3, 0.7]
+    cmds = constant_inputs(ros, q, contacts=(40.0, 0.0))  # the left foot down, the right one never lands
+    live = np.array([c.points[0].effort for c in cmds if any(c.points[0].effort)])
+    assert len(live) > 40
+    # recover (stance_left, stance_time) behind every command from a table of the actor's answers
+    grid = [(left, t) for left in (1.0, 0.0) for t in np.linspace(0.0, 0.34, 341)]
+    obs = np.array([[0, 0, 0, 0, 0, *q, 0, 0, 0, 0, 1.0, 0.0, left, t] for left, t in grid], dtype=np.float32)
+    table = np.clip(np.array([agent.act(o) for o in obs]), -1, 1) * 14.0
+    err = np.linalg.norm(live[:, None, :] - table[None, :, :], axis=2)
+    assert err.min(axis=1).max() < 0.05
+    states = [grid[i] for i in err.argmin(axis=1)]
+    assert states[0][0] == 1.0 and states[0][1] < 0.03  # starts standing on the left leg
+    # with the right foot never landing, the right stance ends at its timeout and the left foot, on the
+    # ground all along, takes over at once: the stance leg changes, and no step lasts beyond 0.3 s
+    assert {left for left, _ in states} == {0.0, 1.0} and max(t for _, t in states) <= 0.33
 
 
 def test_an_actor_with_another_layout_is_refused(tmp_path, ros_env):

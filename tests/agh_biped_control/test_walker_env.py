@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from agh_biped_control.gait_phase import STANCE_LAYOUT
+from agh_biped_control.simbicon import Simbicon
 from agh_biped_control.walker_env import CONTACT_LAYOUT, OBS_LAYOUT, PHASE_LAYOUT, RewardWeights, WalkerEnv
 
 
@@ -172,3 +174,22 @@ def test_nothing_before_a_reset_leaks_into_the_steps_after_it(env):
         first = env.step(a)[0]
         env.reset(seed=123)
         np.testing.assert_array_equal(env.step(a)[0], first)
+
+
+def test_the_stance_state_is_the_baselines_own():
+    """With stance_obs the observation carries the state the Simbicon baseline walks by."""
+    e = WalkerEnv(sample_time=0.02, action_scale=0.6, contact_obs=True, stance_obs=True)
+    try:
+        assert e.obs_layout[-4:] == CONTACT_LAYOUT + STANCE_LAYOUT
+        c = Simbicon(torque_limit=21.0)
+        obs, _ = e.reset(seed=5)
+        for _ in range(300):
+            swing = e.foot_contacts()[1 - c.stance]
+            tau = c.step(float(obs[0]), float(obs[1]), float(obs[4]), obs[5:9], obs[9:13], 0.02, bool(swing))
+            # the controller updated its state from the same contacts before acting (then let dt pass)
+            assert (obs[15], obs[16] + 0.02) == pytest.approx((float(c.stance == 0), c.phase.phase_time), abs=1e-6)
+            obs, _, term, _, info = e.step(tau / e.limit)
+            assert not term
+        assert c.steps > 10 and info["x"] > 1.0
+    finally:
+        e.close()

@@ -2,7 +2,8 @@
 
 Loads ``actor`` (default: the committed ``config/walker_actor.npz``) and refuses to run, with a clear
 error, if its observation or action layout differs from :data:`~agh_biped_control.walker_layout.OBS_LAYOUT`
-(plus ``CONTACT_LAYOUT`` and ``PHASE_LAYOUT`` for an actor trained with foot contacts or a gait clock) /
+(plus ``CONTACT_LAYOUT``, ``STANCE_LAYOUT`` and ``PHASE_LAYOUT`` for an actor trained with foot contacts,
+the stance state of :class:`~agh_biped_control.gait_phase.GaitPhase` (run here on the contacts) or a gait clock) /
 ``ACT_LAYOUT``. Builds the observation from ``/joint_states`` and ``/odom``, and for contacts
 ``/foot_contact/left`` and ``/right`` (a foot is down while its normal force exceeds 5 N): torso pitch
 from the orientation, its rate from the twist or, with ``use_imu``, from ``/imu``; ``x`` and ``z``
@@ -26,6 +27,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import JointTrajectory
 
+from agh_biped_control.gait_phase import STANCE_LAYOUT, GaitPhase
 from agh_biped_control.rl.agent import load_actor
 from agh_biped_control.walker_layout import ACT_LAYOUT, CONTACT_FORCE, CONTACT_LAYOUT, obs_layout
 from biped_msgs_py import diagnostics, topics
@@ -56,8 +58,12 @@ class DdpgAgent(Node):
         self.p = p
         self.net, meta = load_actor(resolve_path(p["actor"]))
         self.gait_period = float(meta.get("gait_period", 0.0))
-        self.use_contacts = CONTACT_LAYOUT[0] in meta.get("obs_layout", ())
-        layout = obs_layout(self.gait_period, self.use_contacts)
+        trained = tuple(meta.get("obs_layout", ()))
+        contacts, stance = CONTACT_LAYOUT[0] in trained, STANCE_LAYOUT[0] in trained
+        self.use_contacts = contacts or stance
+        self.phase = GaitPhase(step_time=float(meta.get("stance_step_time", 0.38))) if stance else None
+        layout = obs_layout(self.gait_period, contacts, stance)
+        self.contact_features = contacts
         if tuple(meta.get("obs_layout", ())) != layout or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
             raise SystemExit(f"ddpg_agent: {p['actor']} was trained with observation {meta.get('obs_layout')} and "
                              f"action {meta.get('act_layout')}; this node builds {list(layout)} -> "
@@ -136,8 +142,13 @@ class DdpgAgent(Node):
                 self.clock_start = now
             angle = 2.0 * math.pi * (now - self.clock_start) / self.gait_period
             clock = (math.sin(angle), math.cos(angle))
-        contacts = (self.contact["left"], self.contact["right"]) if self.use_contacts else ()
-        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *contacts, *clock], dtype=np.float32)
+        feet = (self.contact["left"], self.contact["right"])
+        contacts = feet if self.contact_features else ()
+        stance = ()
+        if self.phase is not None:
+            self.phase.observe(bool(feet[self.phase.swing]))
+            stance = self.phase.features()
+        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *contacts, *stance, *clock], dtype=np.float32)
         return obs if np.all(np.isfinite(obs)) else None
 
     def _tick(self) -> None:
@@ -151,6 +162,8 @@ class DdpgAgent(Node):
             effort = np.clip(self.net(obs[None, :])[0], -1.0, 1.0) * self.limit
             self.cycles += 1
         self.pub.publish(to_joint_trajectory(JointVector(AGH.joint_names, effort=effort)))
+        if self.phase is not None:
+            self.phase.advance(self.ts)
 
     def _diagnostics(self) -> None:
         level = diagnostics.OK if self.cycles and not self.refused else diagnostics.WARN

@@ -57,7 +57,24 @@ class OffPolicyAgent:
         self.actor_opt = Adam(self.actor.params, lr=actor_lr)
         self.critic_lr = critic_lr
         self.replay = ReplayBuffer(buffer, obs_dim, act_dim)
+        self.demos: ReplayBuffer | None = None
+        self.bc_weight, self.q_filter = 0.0, False
         self.updates = 0
+
+    def enable_demos(self, capacity: int, bc_weight: float, q_filter: bool = False) -> None:
+        """Keep demonstrations apart (``self.demos``, up to ``capacity``) for a behaviour-cloning term.
+
+        With ``bc_weight`` > 0 every actor step adds ``bc_weight`` times the mean squared distance of the
+        policy's action from the demonstrated one, on a demonstration minibatch, to the actor's loss, whose
+        Q term is then divided by the batch's mean |Q| (as TD3+BC does) so the two terms keep their scale.
+        With ``q_filter`` only where the critic rates the demonstrated action above the policy's (Nair et
+        al. 2018); early in training a critic fitted to demonstrations alone overrates the policy's
+        untried actions and the filter then blocks nearly all the cloning.
+        """
+        if bc_weight < 0.0 or capacity < 1:
+            raise ValueError("bc_weight must be >= 0 and capacity >= 1")
+        self.demos = ReplayBuffer(capacity, self.obs_dim, self.act_dim)
+        self.bc_weight, self.q_filter = float(bc_weight), bool(q_filter)
 
     def _critic(self) -> tuple[MLP, MLP, Adam]:
         net = MLP((self.obs_dim + self.act_dim, *self.hidden, 1), self.rng)
@@ -83,11 +100,30 @@ class OffPolicyAgent:
         raise NotImplementedError
 
     def _actor_step(self, obs: np.ndarray, critic: MLP) -> float:
-        """Ascend ``Q(s, mu(s))``: the critic's input gradient, pushed back through the actor."""
-        a = self.actor(obs)
-        q = critic(np.concatenate([obs, a], axis=1))
-        _, g_in = critic.backward(np.full_like(q, -1.0 / len(q)))
-        grads, _ = self.actor.backward(g_in[:, self.obs_dim:])
+        """Ascend ``Q(s, mu(s))``: the critic's input gradient, pushed back through the actor.
+
+        Plus the behaviour-cloning term when demonstrations are kept (:meth:`enable_demos`).
+        """
+        n = len(obs)
+        bc = self.bc_weight > 0.0 and self.demos is not None and self.demos.size > 0
+        if bc:
+            s_d, a_d = self.demos.sample(self.batch, self.rng)[:2]
+            a_all = self.actor(np.concatenate([obs, s_d]))
+            keep = np.ones((len(s_d), 1), np.float32)
+            if self.q_filter:
+                q_demo = critic(np.concatenate([s_d, a_d], axis=1))[:, 0]
+                q_pol = critic(np.concatenate([s_d, a_all[n:]], axis=1))[:, 0]
+                keep = (q_demo > q_pol).astype(np.float32)[:, None]
+        else:
+            a_all = self.actor(obs)
+        q = critic(np.concatenate([obs, a_all[:n]], axis=1))
+        scale = 1.0 / max(float(np.abs(q).mean()), 1e-6) if bc else 1.0
+        _, g_in = critic.backward(np.full_like(q, -scale / n))
+        g_act = np.zeros_like(a_all)
+        g_act[:n] = g_in[:, self.obs_dim:]
+        if bc:
+            g_act[n:] = (2.0 * self.bc_weight / len(s_d)) * keep * (a_all[n:] - a_d)
+        grads, _ = self.actor.backward(g_act)
         self.actor_opt.step(self.actor.params, grads)
         return float(-q.mean())
 
@@ -116,6 +152,9 @@ class OffPolicyAgent:
                 arrays[f"{key}/t"] = np.array(st["t"])
         for k, v in self.replay.state().items():
             arrays[f"replay/{k}"] = v
+        if self.demos is not None:
+            for k, v in self.demos.state().items():
+                arrays[f"demos/{k}"] = v
         meta = {"algo": self.name, "obs_dim": self.obs_dim, "act_dim": self.act_dim, "hidden": list(self.hidden),
                 "updates": self.updates, "rng": self.rng.bit_generator.state, "extra": extra or {}}
         arrays["meta"] = np.array(json.dumps(meta))
@@ -143,6 +182,8 @@ class OffPolicyAgent:
                     opt.load({"m": [data[f"{key}/m{i}"] for i in range(n)],
                               "v": [data[f"{key}/v{i}"] for i in range(n)], "t": int(data[f"{key}/t"])})
             self.replay.load({k: data[f"replay/{k}"] for k in (*ReplayBuffer.FIELDS, "ptr")})
+            if self.demos is not None and "demos/ptr" in data:
+                self.demos.load({k: data[f"demos/{k}"] for k in (*ReplayBuffer.FIELDS, "ptr")})
         self.rng.bit_generator.state = meta["rng"]
         self.updates = int(meta["updates"])
         return meta["extra"]

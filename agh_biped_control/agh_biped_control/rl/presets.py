@@ -50,4 +50,12 @@ PRESETS: dict[str, dict] = {
         "torque_change_unit": "normalised", "bootstrap_truncated": True, "gamma": 0.995,
         "gait_period": 0.8, "k_contact": 1.0,
     },
+    "demo": {
+        "algo": "td3", "hidden": (256, 256), "actor_lr": 3e-4, "critic_lr": 3e-4, "tau": 5e-3, "batch": 256,
+        "noise": "gaussian", "noise_sigma": 0.1, "noise_theta": 0.0, "start_steps": 30_000, "sample_time": 0.02,
+        "action_scale": 0.6, "k_vx": 3.0, "v_cap": 0.6, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5,
+        "torque_change_unit": "normalised", "bootstrap_truncated": True, "gamma": 0.995,
+        "contact_obs": True, "stance_obs": True, "demo_steps": 30_000, "demo_noise": 0.0, "bc_weight": 1.0,
+        "dagger": True, "demo_buffer": 300_000,
+    },
 }

@@ -28,6 +28,7 @@ from agh_biped_control.rl.ddpg import DDPG
 from agh_biped_control.rl.presets import PRESETS
 from agh_biped_control.rl.replay import GaussianNoise, OUNoise
 from agh_biped_control.rl.td3 import TD3
+from agh_biped_control.simbicon import Simbicon
 from agh_biped_control.walker_env import RewardWeights, WalkerEnv
 
 __all__ = ["TrainConfig", "Trainer", "evaluate", "main"]
@@ -67,6 +68,14 @@ class TrainConfig:
     k_fall: float = 0.0
     gait_period: float = 0.0
     k_contact: float = 0.0
+    contact_obs: bool = False
+    stance_obs: bool = False
+    demo_steps: int = 0  # the first steps are the Simbicon baseline's, with Gaussian noise demo_noise
+    demo_noise: float = 0.1
+    bc_weight: float = 0.0  # behaviour cloning of those demonstrations in the actor's loss
+    bc_q_filter: bool = False  # clone only where the critic prefers the demonstrated action
+    dagger: bool = False  # after the demonstrations, the baseline labels every state the policy visits too
+    demo_buffer: int = 0  # demonstration memory (0: demo_steps)
     updates_per_step: int = 1
     bootstrap_truncated: bool = True
     eval_every: int = 10_000
@@ -76,12 +85,15 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.updates_per_step < 1:
             raise ValueError("updates_per_step must be >= 1")
+        if self.demo_steps < 0 or self.demo_noise < 0.0 or self.bc_weight < 0.0:
+            raise ValueError("demo_steps, demo_noise and bc_weight must be >= 0")
 
     def env(self) -> WalkerEnv:
         """The training environment these settings describe."""
         reward = RewardWeights(**{f.name: getattr(self, f.name) for f in fields(RewardWeights)})
         return WalkerEnv(sample_time=self.sample_time, episode_time=self.episode_time, action_scale=self.action_scale,
-                         gait_period=self.gait_period, reward=reward)
+                         gait_period=self.gait_period, contact_obs=self.contact_obs,
+                         stance_obs=self.stance_obs, reward=reward)
 
     def agent(self, obs_dim: int, act_dim: int) -> DDPG | TD3:
         """A fresh agent."""
@@ -118,6 +130,9 @@ class Trainer:
         self.env, self.eval_env = cfg.env(), cfg.env()
         obs_dim, act_dim = self.env.observation_space.shape[0], self.env.action_space.shape[0]
         self.agent = cfg.agent(obs_dim, act_dim)
+        if cfg.demo_steps:
+            self.agent.enable_demos(cfg.demo_buffer or cfg.demo_steps, cfg.bc_weight, cfg.bc_q_filter)
+        self.demonstrator = Simbicon(torque_limit=float(self.env.limit.min()))
         self.noise_rng = np.random.default_rng(cfg.seed + 7919)
         self.noise = (OUNoise(act_dim, self.noise_rng, theta=cfg.noise_theta, sigma=cfg.noise_sigma)
                       if cfg.noise == "ou" else GaussianNoise(act_dim, self.noise_rng, sigma=cfg.noise_sigma))
@@ -153,7 +168,7 @@ class Trainer:
         """What a saved actor carries besides its weights: layouts, sample time, torque limits."""
         env_cfg = self.env.config()
         return {"obs_layout": env_cfg["obs_layout"], "act_layout": env_cfg["act_layout"],
-                "gait_period": self.env.gait_period,
+                "gait_period": self.env.gait_period, "stance_step_time": self.env.phase.step_time,
                 "sample_time": self.env.sample_time, "torque_limit": self.env.limit.tolist()}
 
     def _evaluate(self) -> dict:
@@ -170,6 +185,13 @@ class Trainer:
                  f"{self.cfg.eval_episodes}")
         return res
 
+    def _demonstrate(self, obs: np.ndarray) -> np.ndarray:
+        """The Simbicon baseline's action (in [-1, 1]) for this observation; it sees the true contacts."""
+        swing = self.env.foot_contacts()[1 - self.demonstrator.stance]
+        tau = self.demonstrator.step(float(obs[0]), float(obs[1]), float(obs[4]), obs[5:9], obs[9:13],
+                                     self.env.sample_time, swing_contact=bool(swing))
+        return tau / self.env.limit
+
     def run(self) -> dict:
         """Train; returns the last evaluation and the counters."""
         cfg, env, agent = self.cfg, self.env, self.agent
@@ -178,14 +200,22 @@ class Trainer:
         while self.steps < cfg.steps and not self.stop and not (cfg.max_wall_s and self.wall >= cfg.max_wall_s):
             obs, _ = env.reset(seed=cfg.seed * 1_000_003 + self.episodes)
             self.noise.reset()
+            self.demonstrator.reset()
             q0, ret, n0, t0 = agent.q_value(obs), 0.0, self.steps, time.monotonic()
             while True:
-                if self.steps < cfg.start_steps:
+                demo = self.steps < cfg.demo_steps
+                label = self._demonstrate(obs) if demo or (cfg.dagger and cfg.demo_steps) else None
+                if demo:
+                    a = np.clip(label + self.noise_rng.normal(0.0, cfg.demo_noise, 4), -1.0, 1.0)
+                elif self.steps < cfg.start_steps:
                     a = self.noise_rng.uniform(-1.0, 1.0, env.action_space.shape[0])
                 else:
                     a = np.clip(agent.act(obs) + self.noise(), -1.0, 1.0)
                 obs2, r, term, trunc, info = env.step(a)
-                agent.replay.add(obs, a, r, obs2, term or (trunc and not cfg.bootstrap_truncated))
+                done = term or (trunc and not cfg.bootstrap_truncated)
+                agent.replay.add(obs, a, r, obs2, done)
+                if label is not None:  # what the baseline would do here, the noise-free label to clone
+                    agent.demos.add(obs, np.clip(label, -1.0, 1.0), r, obs2, done)
                 obs, ret = obs2, ret + r
                 self.steps += 1
                 if self.steps > cfg.start_steps and agent.replay.size >= cfg.batch:

@@ -108,3 +108,44 @@ def test_replay_wraps_and_noises_behave():
     g = GaussianNoise(2, np.random.default_rng(0), sigma=0.1)
     gs = np.array([g() for _ in range(5000)])
     assert abs(np.corrcoef(gs[:-1, 0], gs[1:, 0])[0, 1]) < 0.05
+
+
+@pytest.mark.parametrize("q_filter", [False, True])
+def test_behaviour_cloning_pulls_the_actor_to_the_demonstrations(q_filter):
+    """A one-step bandit with a needle, r = 0 for |a - 0.5| < 0.05 else -1: cloning the demonstrated best
+    action gets there sooner than the critic's gradient alone (the critic prefers it, so the Q-filter
+    lets it through)."""
+    errors = {}
+    for weight in (0.0, 1.0):
+        rng = np.random.default_rng(3)
+        agent = TD3(obs_dim=2, act_dim=1, seed=4, hidden=(32, 32), batch=64, buffer=5000, gamma=0.0, actor_lr=1e-3,
+                    critic_lr=1e-3)
+        agent.enable_demos(500, weight, q_filter)
+        for _ in range(2000):  # random tries
+            s = rng.uniform(-1, 1, 2).astype(np.float32)
+            a = rng.uniform(-1, 1, 1).astype(np.float32)
+            agent.replay.add(s, a, 0.0 if abs(a[0] - 0.5) < 0.05 else -1.0, s, True)
+        for _ in range(500):  # demonstrations, in the replay memory for both runs alike
+            s = rng.uniform(-1, 1, 2).astype(np.float32)
+            agent.replay.add(s, [0.5], 0.0, s, True)
+            agent.demos.add(s, [0.5], 0.0, s, True)
+        for _ in range(100):
+            agent.update()
+        probe = rng.uniform(-1, 1, (200, 2)).astype(np.float32)
+        errors[weight] = float(np.abs(agent.actor(probe)[:, 0] - 0.5).mean())
+    assert errors[1.0] < 0.6 * errors[0.0], errors
+    with pytest.raises(ValueError):
+        agent.enable_demos(10, -1.0)
+
+
+def test_demonstrations_survive_a_checkpoint(tmp_path):
+    agent = TD3(obs_dim=3, act_dim=2, seed=0, hidden=(8,), buffer=100)
+    agent.enable_demos(50, 1.0)
+    for i in range(20):
+        agent.demos.add(np.full(3, i, np.float32), [0.1, -0.1], float(i), np.zeros(3), False)
+    agent.save(tmp_path / "ckpt.npz")
+    other = TD3(obs_dim=3, act_dim=2, seed=1, hidden=(8,), buffer=100)
+    other.enable_demos(50, 1.0)
+    other.load(tmp_path / "ckpt.npz")
+    assert other.demos.size == 20
+    np.testing.assert_array_equal(other.demos.obs[:20], agent.demos.obs[:20])

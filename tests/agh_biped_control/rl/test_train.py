@@ -89,3 +89,28 @@ def test_sigterm_checkpoints_and_resume_carries_on(tmp_path, ros_env):
     assert f"resumed at step {saved}" in res.stdout
     assert json.loads(res.stdout.strip().splitlines()[-1])["steps"] == saved + 60
     assert not os.path.exists(tmp_path / "checkpoint.npz.tmp.npz")
+
+
+def test_demonstrations_come_first_and_are_kept_apart(tmp_path):
+    cfg = TrainConfig(**{**SMALL, "episode_time": 15.0, "start_steps": 300}, steps=320, eval_every=10 ** 9,
+                      demo_steps=300, demo_noise=0.0, bc_weight=1.0, contact_obs=True, action_scale=0.6)
+    trainer = Trainer(cfg, tmp_path, log=lambda *_: None)
+    try:
+        trainer.run()
+        demos = trainer.agent.demos
+        assert demos.size == 300 and trainer.agent.replay.size == 320
+        np.testing.assert_array_equal(demos.act[:300], trainer.agent.replay.act[:300])
+        assert len(demos.obs[0]) == 15 and set(np.unique(demos.obs[:300, 13:15])) <= {0.0, 1.0}
+        # the Simbicon baseline walked those 6 s: forward and upright, one foot after the other
+        x = demos.next_obs[:300, 2]
+        assert x[-1] > 1.0 and np.all(np.abs(demos.obs[:300, 0]) < 0.8)
+        assert np.any(demos.obs[:300, 13] == 0.0) and np.any(demos.obs[:300, 14] == 0.0)
+    finally:
+        trainer.close()
+    resumed = Trainer(cfg, tmp_path, resume=True, log=lambda *_: None)
+    try:
+        assert resumed.agent.demos.size == 300  # the checkpoint keeps them
+    finally:
+        resumed.close()
+    with pytest.raises(ValueError):
+        TrainConfig(demo_steps=-1)
