@@ -55,7 +55,7 @@ PRESETS: dict[str, dict] = {
         "noise": "gaussian", "noise_sigma": 0.1, "noise_theta": 0.0, "start_steps": 30_000, "sample_time": 0.02,
         "action_scale": 0.6, "k_vx": 3.0, "v_cap": 0.6, "k_t": 750.0, "k_z": 50.0, "k_u": 0.5,
         "torque_change_unit": "normalised", "bootstrap_truncated": True, "gamma": 0.995,
-        "contact_obs": True, "stance_obs": True, "demo_steps": 30_000, "demo_noise": 0.0, "bc_weight": 1.0,
+        "contact_obs": True, "stance_obs": True, "demo_steps": 30_000, "demo_noise": 0.0, "bc_weight": 5.0,
         "dagger": True, "demo_buffer": 300_000,
     },
 }
