@@ -3,7 +3,14 @@
 ``ros2 run biped_sim_bridge sim_bridge --ros-args -p robot:=bioloid|agh``. Publishes ``/clock`` every
 physics step, ``/joint_states``, ``/odom``, ``/imu``, ``/foot_contact/{left,right}`` at ``publish_rate``
 (sim time), ``/fallen`` and ``/robot_description`` (latched) and ``/diagnostics`` (1 Hz wall time);
-takes ``/joint_commands``; service ``~/reset``.
+takes ``/joint_commands``; service ``~/reset``. A state due at a step goes out before that step's clock,
+so a node woken by the clock finds the state of that instant.
+
+Lock-step (``lockstep_period`` > 0 s, off by default): once the first command has released the start
+pose, the bridge stops at every multiple of the period, after publishing the state and the clock of
+that instant, until a command arrives (or ``lockstep_timeout`` wall seconds pass, counted in the
+diagnostics), so a controller running at that period acts on every state with no latency, as in
+:class:`~agh_biped_control.walker_env.WalkerEnv`, however slow the machine.
 """
 
 from __future__ import annotations
@@ -58,12 +65,18 @@ class SimBridge(Node):
                   read_only=True),
             Param("fixed_base", False, "Hang the robot in the air by its base (identification rig)",
                   read_only=True),
+            Param("lockstep_period", 0.0, "Wait for a command at every multiple of this sim time, s (0: never)",
+                  0.0, 1.0, read_only=True),
+            Param("lockstep_timeout", 1.0, "Longest wait for a lock-step command, wall s", 0.001, 60.0),
         ])
         self.world = BipedWorld(robot=robot, physics_rate=p["physics_rate"], seed=p["seed"],
                                 ground_friction=p["ground_friction"], fixed_base=p["fixed_base"])
         self.spec = self.world.spec
         self.rtf = p["real_time_factor"]
         self.publish_every = max(1, round(self.world.physics_rate / p["publish_rate"]))
+        self.lock_every = round(p["lockstep_period"] * self.world.physics_rate) if p["lockstep_period"] else 0
+        self.lock_timeout = p["lockstep_timeout"]
+        self._waiting_since: float | None = None  # wall time the bridge began waiting for a command
         self.add_on_set_parameters_callback(self._on_set)
 
         q = topics.STATE_QOS
@@ -81,7 +94,7 @@ class SimBridge(Node):
         self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, q)
         self.create_service(Trigger, "~/reset", self._on_reset)
 
-        self.counts = {"accepted": 0, "refused": 0, "clamped": 0, "resets": 0}
+        self.counts = {"accepted": 0, "refused": 0, "clamped": 0, "resets": 0, "lockstep_timeouts": 0}
         self.last_problem = ""
         self._fallen_sent: bool | None = None
         self._anchor()
@@ -101,6 +114,8 @@ class SimBridge(Node):
             if c.name == "real_time_factor":
                 self.rtf = float(c.value)
                 self._anchor()
+            elif c.name == "lockstep_timeout":
+                self.lock_timeout = float(c.value)
         return SetParametersResult(successful=True)
 
     def _on_command(self, msg: JointTrajectory) -> None:
@@ -112,6 +127,7 @@ class SimBridge(Node):
             self.get_logger().error(f"refused command: {exc}", throttle_duration_sec=1.0)
             return
         self.counts["accepted"] += 1
+        self._waiting_since = None
         if reports:
             self.counts["clamped"] += len(reports)
             self.last_problem = "clamped: " + "; ".join(map(str, reports))
@@ -139,11 +155,22 @@ class SimBridge(Node):
             due = 1 << 30
         ok = self.context.ok
         while due > 0 and time.monotonic() - start < MAX_BATCH_S and ok():
+            if self._waiting_since is not None:
+                if time.monotonic() - self._waiting_since < self.lock_timeout:
+                    self._anchor()  # waiting is not lagging: no debt to catch up afterwards
+                    return
+                self.counts["lockstep_timeouts"] += 1
+                self.last_problem = f"no command within {self.lock_timeout:g} s of a lock-step stop"
+                self.get_logger().warning(self.last_problem, throttle_duration_sec=5.0)
+                self._waiting_since = None
             w.step()
             due -= 1
-            self.pub_clock.publish(ClockMsg(clock=to_time(w.time)))
-            if w.steps % self.publish_every == 0:
+            lock = bool(self.lock_every) and not w.held and w.steps % self.lock_every == 0
+            if lock or w.steps % self.publish_every == 0:
                 self._publish_state(w.state())
+            self.pub_clock.publish(ClockMsg(clock=to_time(w.time)))
+            if lock:
+                self._waiting_since = time.monotonic()
         if due > 0 and self.rtf > 0:
             self._anchor()  # cannot keep up: slip instead of piling up debt
 
@@ -183,10 +210,11 @@ class SimBridge(Node):
         if now > wall0:
             self.measured_rtf = (self.world.time - sim0) / (now - wall0)
         self._rtf_window = (now, self.world.time)
-        problem = self.counts["refused"] or self.counts["clamped"]
+        problem = self.counts["refused"] or self.counts["clamped"] or self.counts["lockstep_timeouts"]
         values = {"sim_time_s": f"{self.world.time:.4f}", "real_time_factor": f"{self.measured_rtf:.2f}",
                   "held": self.world.held, "fallen": self.world.fallen,
-                  **{f"commands_{k}" if k != "resets" else k: v for k, v in self.counts.items()}}
+                  **{f"commands_{k}" if k in ("accepted", "refused", "clamped") else k: v
+                     for k, v in self.counts.items()}}
         st = diagnostics.status("sim_bridge: " + self.spec.name, diagnostics.WARN if problem else diagnostics.OK,
                                 self.last_problem or "ok", values, hardware_id="pybullet")
         self.pub_diag.publish(diagnostics.diagnostic_array(to_time(self.world.time), st))

@@ -1,4 +1,5 @@
 import math
+import time
 
 import numpy as np
 import pytest
@@ -140,3 +141,27 @@ def test_parameters_outside_their_range_are_refused(ros, bridge):
 def test_unknown_robot_is_refused(ros):
     with pytest.raises(ValueError, match="one of"):
         SimBridge(context=ros.context, parameter_overrides=[Parameter("robot", value="atlas")])
+
+
+def test_lockstep_waits_for_a_command_at_every_period(ros, bridge):
+    bridge(robot="agh", real_time_factor=0.0, lockstep_period=0.05, lockstep_timeout=0.6)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0 and len(probe.js) > 5, what="the bridge")
+    cmd = to_joint_trajectory(JointVector(AGH.joint_names, effort=[0.0] * 4))
+    released = []
+    for _ in range(4):  # each command lets exactly one period pass
+        probe.cmd.publish(cmd)
+        before = len(probe.clock)
+        ros.wait_for(lambda n=before: len(probe.clock) > n, what="the clock moving on")
+        time.sleep(0.25)  # well within the timeout: the bridge must stand still by now
+        stop = probe.clock[-1]
+        released.append(stop)
+        time.sleep(0.2)
+        assert probe.clock[-1] == stop  # stopped, waiting
+        assert stop / 0.05 == pytest.approx(round(stop / 0.05), abs=1e-6)  # at a multiple of the period
+        # and the state of that instant went out before its clock
+        assert from_time(probe.js[-1].header.stamp) == pytest.approx(stop, abs=1e-9)
+    np.testing.assert_allclose(np.diff(released), 0.05, atol=1e-9)
+    # no command: after the timeout the bridge moves on by itself, and says so
+    ros.wait_for(lambda: probe.clock[-1] > released[-1] + 0.05 and int(probe.last_value("lockstep_timeouts") or 0) > 0,
+                 timeout=10.0, what="a lock-step timeout on /diagnostics")
