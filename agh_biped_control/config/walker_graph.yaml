@@ -6,8 +6,9 @@ nodes:
   - package: biped_sim_bridge
     executable: sim_bridge
     parameters: [package://biped_sim_bridge/config/agh.yaml]
-    # 2 ms feedback for a 50 Hz policy; half real time leaves the policy node headroom on a busy machine
-    overrides: {publish_rate: 500.0, real_time_factor: 0.5}
+    # lock-step at the policy's 20 ms: the policy acts on every state at once, as in training (it was
+    # trained without latency; 2 ms of it make it fall); 500 Hz state for the other listeners
+    overrides: {publish_rate: 500.0, real_time_factor: 0.5, lockstep_period: 0.02}
     required: true
   - package: agh_biped_control
     executable: ddpg_agent

@@ -19,11 +19,19 @@ line overrides any of them. What differs, and why (measured in ``benchmarks/walk
   five 15 s evaluations at 30k steps, the full-scale run none);
 - ``gait`` (TD3): ``walk`` plus a gait clock (period 0.8 s in the observation) and the periodic contact
   reward (``k_contact`` 1 per step), ``k_vx`` 3 with the rewarded speed capped at 0.6 m/s, actions at
-  60 % of the limit. Seven variants of ``walk``'s reward, discount, noise and network (README, pilots
-  A-G) all ended standing or lunging: with fixed ankles this robot walks only with a stance/swing
-  rhythm (a SIMBICON-style state machine walks it at 50 Hz), which the 13-D state gives the policy no
-  way to keep; the clock gives it one, and the contact term pays for following it. 40 % of the limit
-  (14 N m) is too little for the hand-written walker, 60 % suffices.
+  60 % of the limit. Like seven variants of ``walk`` before it (README, pilots A-G) it did not walk:
+  at 125k steps seed 0 stepped 0.4-0.9 m and fell (1 of 5 evaluations lasted 15 s), seed 1 lunged
+  0.48 m and fell in every one. With fixed ankles this robot walks only with a stance/swing rhythm
+  driven by touchdowns (the :class:`~agh_biped_control.simbicon.Simbicon` baseline; with a fixed clock
+  in place of touchdowns it falls within 3 s), which no reward found from scratch within the budget;
+- ``demo`` (TD3, the benchmark's): ``gait``'s reward without the clock, the feet's contact flags and
+  the :class:`~agh_biped_control.gait_phase.GaitPhase` stance state in the observation, the first 30k
+  steps walked by the Simbicon baseline (about 7 m per 15 s episode) and kept as demonstrations, every
+  later state the policy visits labelled with the baseline's action too (DAgger), and a
+  behaviour-cloning term of weight 5 in the actor's loss (the Q term normalised by mean |Q|). Pilots
+  (seed 0, 60k steps): demonstrations alone, or cloning them without the stance state, never walked a
+  whole episode (the baseline acts on its stance and step time, which the contacts alone do not
+  tell); with it, weight 1 walked 0-1 of 5 evaluations and weight 5 3-4 of 5, 3.4-7.2 m, by 45-55k.
 """
 
 from __future__ import annotations
