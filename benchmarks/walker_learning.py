@@ -8,6 +8,12 @@ resume from their checkpoints, so a killed benchmark continues where it stopped.
 [5 values], "eval_survived": k}``. Goal: in at least 2 of 3 TD3 seeds, 4 of 5 evaluation episodes
 last 15 s and travel >= 3 m (stretch 5 m). ``--ddpg-from RESULT.json`` takes the ``ddpg`` entry from an
 earlier full run instead of training it again (an hour of a core; the ``settings`` say where it came from).
+
+Each run also reports ``best``: the actor its periodic evaluations (episode seeds 10,000-10,004, every
+25k steps) rated highest, ``actor_best.npz``, evaluated again on 5 held-out episode seeds (20,000+), and
+``goal`` counts the seeds meeting the targets both ways. The best actor over all TD3 seeds is copied to
+``results/walker_actor_best.npz``. A finished benchmark run again only re-evaluates (the runs resume
+at their end).
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import os
 os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = "1"
 
 import argparse  # noqa: E402
+import csv  # noqa: E402
 import json  # noqa: E402
 import multiprocessing as mp  # noqa: E402
 import shutil  # noqa: E402
@@ -26,10 +33,12 @@ from _common import REPO, RESULTS, finish, ros_environment  # noqa: E402
 
 ros_environment()
 
+from agh_biped_control.rl.agent import load_actor  # noqa: E402
 from agh_biped_control.rl.presets import PRESETS  # noqa: E402
 from agh_biped_control.rl.train import TrainConfig, Trainer, evaluate  # noqa: E402
 
 OUT = REPO / "out" / "walker_learning"
+HELD_OUT = 20_000  # episode seeds of the best actor's evaluation; the periodic evaluations that chose it use 10,000+
 
 
 def job(args: tuple[str, int, int, float, bool]) -> dict:
@@ -44,15 +53,36 @@ def job(args: tuple[str, int, int, float, bool]) -> dict:
         res = trainer.run()
         final = evaluate(trainer.agent, trainer.eval_env, 5)
         trainer.agent.save_actor(folder / "actor_final.npz", trainer.actor_layout())
+        best = evaluate(Policy(folder / "actor_best.npz"), trainer.eval_env, 5, seed0=HELD_OUT)
     finally:
         trainer.close()
+    with open(folder / "eval.csv") as f:
+        rows = list(csv.DictReader(f))
+    chosen = max(rows, key=lambda r: (int(r["survived"]), float(r["mean_distance_m"])))  # as Trainer picks it
     return {"seed": seed, "steps": res["steps"], "steps_to_first_full_episode": res["steps_to_first_full_episode"],
             "wall_s": res["wall_s"], "eval_distance_m": final["distances_m"], "eval_survived": final["survived"],
+            "best": {"at_steps": int(chosen["steps"]), "eval_distance_m": best["distances_m"],
+                     "eval_survived": best["survived"]},
             "run": str(folder.relative_to(REPO))}
+
+
+class Policy:
+    """A saved actor (``actor_best.npz``) with the agents' ``act``."""
+
+    def __init__(self, path: Path) -> None:
+        self.net, _ = load_actor(path)
+
+    def act(self, obs):
+        return self.net(obs[None, :].astype("float32"))[0].astype(float)
 
 
 def meets(run: dict, metres: float) -> bool:
     return sum(s >= metres for s in run["eval_distance_m"]) >= 4 and run["eval_survived"] >= 4
+
+
+def pick(run: dict) -> dict:
+    """The run's best actor's held-out evaluation, in the shape :func:`meets` takes."""
+    return {"eval_distance_m": run["best"]["eval_distance_m"], "eval_survived": run["best"]["eval_survived"]}
 
 
 def main() -> None:
@@ -81,6 +111,8 @@ def main() -> None:
     result = {"ddpg": ddpg, "td3": td3,
               "goal": {"td3_seeds_meeting_3m": sum(meets(r, 3.0) for r in td3),
                        "td3_seeds_meeting_5m": sum(meets(r, 5.0) for r in td3),
+                       "td3_seeds_meeting_3m_best_actor": sum(meets(pick(r), 3.0) for r in td3),
+                       "td3_seeds_meeting_5m_best_actor": sum(meets(pick(r), 5.0) for r in td3),
                        "targets": "4 of 5 eval episodes last 15 s and travel >= 3 m, in >= 2 of 3 TD3 seeds"},
               "settings": {"steps": steps, "minutes": ns.minutes, "workers": ns.workers,
                            "presets": {"ddpg": "thesis", "td3": ns.td3_preset},
@@ -88,8 +120,8 @@ def main() -> None:
                                "file": str(ns.ddpg_from), "date": earlier.get("date"),
                                "git_commit": earlier.get("git_commit")}}}
     if not ns.quick:
-        best = max(td3, key=lambda r: (r["eval_survived"], sorted(r["eval_distance_m"])[1]))
-        shutil.copy(REPO / best["run"] / "actor_final.npz", RESULTS / "walker_actor_best.npz")
+        best = max(td3, key=lambda r: (r["best"]["eval_survived"], sorted(r["best"]["eval_distance_m"])[1]))
+        shutil.copy(REPO / best["run"] / "actor_best.npz", RESULTS / "walker_actor_best.npz")
         for r in runs:
             curves = REPO / r["run"] / "curves.png"
             if curves.exists():
