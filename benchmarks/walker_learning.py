@@ -61,8 +61,9 @@ def job(args: tuple[str, int, int, float, bool]) -> dict:
     chosen = max(rows, key=lambda r: (int(r["survived"]), float(r["mean_distance_m"])))  # as Trainer picks it
     return {"seed": seed, "steps": res["steps"], "steps_to_first_full_episode": res["steps_to_first_full_episode"],
             "wall_s": res["wall_s"], "eval_distance_m": final["distances_m"], "eval_survived": final["survived"],
+            "eval_survived_each": final["survived_each"],
             "best": {"at_steps": int(chosen["steps"]), "eval_distance_m": best["distances_m"],
-                     "eval_survived": best["survived"]},
+                     "eval_survived": best["survived"], "eval_survived_each": best["survived_each"]},
             "run": str(folder.relative_to(REPO))}
 
 
@@ -77,12 +78,15 @@ class Policy:
 
 
 def meets(run: dict, metres: float) -> bool:
-    return sum(s >= metres for s in run["eval_distance_m"]) >= 4 and run["eval_survived"] >= 4
+    """4 of the 5 evaluation episodes both last 15 s and travel ``metres``."""
+    each = run.get("eval_survived_each") or [True] * run["eval_survived"] + [False] * (5 - run["eval_survived"])
+    return sum(ok and d >= metres for ok, d in zip(each, run["eval_distance_m"], strict=True)) >= 4
 
 
 def pick(run: dict) -> dict:
     """The run's best actor's held-out evaluation, in the shape :func:`meets` takes."""
-    return {"eval_distance_m": run["best"]["eval_distance_m"], "eval_survived": run["best"]["eval_survived"]}
+    return {"eval_distance_m": run["best"]["eval_distance_m"], "eval_survived": run["best"]["eval_survived"],
+            "eval_survived_each": run["best"]["eval_survived_each"]}
 
 
 def main() -> None:

@@ -105,7 +105,7 @@ class TrainConfig:
 
 def evaluate(agent, env: WalkerEnv, episodes: int, seed0: int = 10_000) -> dict:
     """Noise-free episodes from fixed seeds: distances (m), returns and how many lasted the time limit."""
-    dist, rets, survived = [], [], 0
+    dist, rets, each = [], [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed0 + i)
         ret, info, trunc = 0.0, {"x": 0.0}, False
@@ -116,9 +116,9 @@ def evaluate(agent, env: WalkerEnv, episodes: int, seed0: int = 10_000) -> dict:
                 break
         dist.append(round(info["x"], 3))
         rets.append(round(ret, 2))
-        survived += int(trunc)
-    return {"mean_distance_m": round(float(np.mean(dist)), 3), "survived": survived, "distances_m": dist,
-            "returns": rets}
+        each.append(bool(trunc))
+    return {"mean_distance_m": round(float(np.mean(dist)), 3), "survived": sum(each), "distances_m": dist,
+            "returns": rets, "survived_each": each}
 
 
 class Trainer:
