@@ -84,6 +84,8 @@ ALLOWED = {
     "agh_biped_control.rl.train": {"pybullet"},
     "agh_biped_control.nodes.ddpg_agent": {"rclpy"},
     "agh_biped_control.walker_layout": set(),
+    "agh_biped_control.gait_phase": set(),
+    "agh_biped_control.simbicon": set(),
     "agh_biped_control": set(),
     # drivers never import pybullet, osqp or mcap: checked by the tables above
 }
