@@ -11,7 +11,8 @@ earlier full run instead of training it again (an hour of a core; the ``settings
 
 Each run also reports ``best``: the actor its periodic evaluations (episode seeds 10,000-10,004, every
 25k steps) rated highest, ``actor_best.npz``, evaluated again on 5 held-out episode seeds (20,000+), and
-``goal`` counts the seeds meeting the targets both ways. The best actor over all TD3 seeds is copied to
+``goal`` counts the seeds meeting the targets both ways. With demonstrations the first 15 s episode is
+the demonstrator's, so ``steps_to_first_full_policy_episode`` says when the policy's own first came. The best actor over all TD3 seeds is copied to
 ``results/walker_actor_best.npz``. A finished benchmark run again only re-evaluates (the runs resume
 at their end).
 """
@@ -59,9 +60,12 @@ def job(args: tuple[str, int, int, float, bool]) -> dict:
     with open(folder / "eval.csv") as f:
         rows = list(csv.DictReader(f))
     chosen = max(rows, key=lambda r: (int(r["survived"]), float(r["mean_distance_m"])))  # as Trainer picks it
+    with open(folder / "progress.csv") as f:  # the first 15 s episode the policy itself (not a demonstrator) ran
+        own = [int(r["steps"]) for r in csv.DictReader(f) if r["fell"] == "0" and int(r["steps"]) > cfg.demo_steps]
     return {"seed": seed, "steps": res["steps"], "steps_to_first_full_episode": res["steps_to_first_full_episode"],
             "wall_s": res["wall_s"], "eval_distance_m": final["distances_m"], "eval_survived": final["survived"],
             "eval_survived_each": final["survived_each"],
+            "steps_to_first_full_policy_episode": own[0] if own else None,
             "best": {"at_steps": int(chosen["steps"]), "eval_distance_m": best["distances_m"],
                      "eval_survived": best["survived"], "eval_survived_each": best["survived_each"]},
             "run": str(folder.relative_to(REPO))}
