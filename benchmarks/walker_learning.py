@@ -12,9 +12,9 @@ earlier full run instead of training it again (an hour of a core; the ``settings
 Each run also reports ``best``: the actor its periodic evaluations (episode seeds 10,000-10,004, every
 25k steps) rated highest, ``actor_best.npz``, evaluated again on 5 held-out episode seeds (20,000+), and
 ``goal`` counts the seeds meeting the targets both ways. With demonstrations the first 15 s episode is
-the demonstrator's, so ``steps_to_first_full_policy_episode`` says when the policy's own first came. The best actor over all TD3 seeds is copied to
-``results/walker_actor_best.npz``. A finished benchmark run again only re-evaluates (the runs resume
-at their end).
+the demonstrator's, so ``steps_to_first_full_policy_episode`` says when the policy's own first came.
+The best actor over all TD3 seeds is copied to ``results/walker_actor_best.npz``. A finished benchmark
+run again only re-evaluates (the runs resume at their end).
 """
 
 from __future__ import annotations
