@@ -113,7 +113,7 @@ def test_walk_through_the_graph_agrees_with_the_single_process_runner(tmp_path, 
     assert res.returncode == 0, res.stdout[-3000:]
     line = next(ln for ln in res.stdout.splitlines() if ln.startswith("[course_referee] {"))
     graph = json.loads(line.split(" ", 1)[1])
-    assert graph["completed"] and not graph["fell"] and graph["distance_m"] >= 1.0
+    assert graph["completed"] and not graph["fell"] and graph["distance_m"] >= 1.0, graph
 
     doc = yaml.safe_load(share_path("bioloid_gait", "config", "hand_tuned.yaml").read_text())
     runner = TrialRunner(seed=0)  # the graph's sim_bridge runs seed 0 too
