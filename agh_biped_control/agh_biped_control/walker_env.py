@@ -42,6 +42,8 @@ from agh_biped_control.walker_layout import (
     CONTACT_LAYOUT,
     OBS_LAYOUT,
     PHASE_LAYOUT,
+    extra_features,
+    gait_clock,
     obs_layout,
 )
 from biped_msgs_py.convert import JointVector
@@ -141,6 +143,7 @@ class WalkerEnv(gym.Env):
         self._origin = np.zeros(2)
         self._torque = np.zeros(4)
         self._t = 0.0
+        self._feet = (0.0, 0.0)  # contact flags of the last observation
 
     def config(self) -> dict:
         """The settings, for checkpoints and logs."""
@@ -194,8 +197,8 @@ class WalkerEnv(gym.Env):
         fell = abs(pitch) > self.max_pitch or -z > self.max_drop or not np.all(np.isfinite(obs))
         reward -= rw.k_fall * fell
         if rw.k_contact:
-            c_l, c_r = self.foot_contacts()
-            clock = math.sin(2.0 * math.pi * (self._t - self.sample_time) / self.gait_period)  # as the policy saw it
+            c_l, c_r = self._feet
+            clock = gait_clock(self._t - self.sample_time, self.gait_period)[0]  # as the policy saw it
             reward += rw.k_contact * clock * (c_l - c_r)
         truncated = not fell and self._t >= self.episode_time - 1e-9
         info = {"x": float(obs[2]), "time": self._t, "fell": fell}
@@ -216,15 +219,10 @@ class WalkerEnv(gym.Env):
         rails = w.pb.getJointStates(w.body, self._rails)
         js = w.joint_vector()
         (x, vx), (z, _), (pitch, pitch_rate) = ((s[0], s[1]) for s in rails)
-        feet = self.foot_contacts() if self.contact_obs or self.stance_obs else (0.0, 0.0)
-        contacts = feet if self.contact_obs else ()
-        stance = ()
-        if self.stance_obs:
-            self.phase.observe(bool(feet[self.phase.swing]))
-            stance = self.phase.features()
-        clock = ()
-        if self.gait_period:
-            angle = 2.0 * math.pi * self._t / self.gait_period
-            clock = (math.sin(angle), math.cos(angle))
+        # the contacts of this instant, for the observation and the periodic contact reward
+        needed = self.contact_obs or self.stance_obs or self.reward_weights.k_contact
+        self._feet = self.foot_contacts() if needed else (0.0, 0.0)
+        extra = extra_features(self._feet, contacts=self.contact_obs, phase=self.phase if self.stance_obs else None,
+                               t=self._t, gait_period=self.gait_period)
         return np.array([pitch, pitch_rate, x - self._origin[0], z - self._origin[1], vx, *js.position,
-                         *js.velocity, *contacts, *stance, *clock], dtype=np.float32)
+                         *js.velocity, *extra], dtype=np.float32)

@@ -5,9 +5,12 @@ Kept apart from :mod:`agh_biped_control.walker_env` so the policy node needs no 
 
 from __future__ import annotations
 
-from agh_biped_control.gait_phase import STANCE_LAYOUT
+import math
 
-__all__ = ["ACT_LAYOUT", "CONTACT_FORCE", "CONTACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "obs_layout"]
+from agh_biped_control.gait_phase import STANCE_LAYOUT, GaitPhase
+
+__all__ = ["ACT_LAYOUT", "CONTACT_FORCE", "CONTACT_LAYOUT", "OBS_LAYOUT", "PHASE_LAYOUT", "extra_features",
+           "gait_clock", "obs_layout"]
 
 OBS_LAYOUT = ("torso_pitch", "torso_pitch_rate", "x", "z", "v_x", "l_hip", "l_knee", "r_hip", "r_knee",
               "l_hip_rate", "l_knee_rate", "r_hip_rate", "r_knee_rate")
@@ -39,3 +42,23 @@ def obs_layout(gait_period: float = 0.0, contacts: bool = False, stance: bool = 
     """
     return (OBS_LAYOUT + (CONTACT_LAYOUT if contacts else ()) + (STANCE_LAYOUT if stance else ())
             + (PHASE_LAYOUT if gait_period > 0.0 else ()))
+
+
+def gait_clock(t: float, gait_period: float) -> tuple[float, float]:
+    """The :data:`PHASE_LAYOUT` entries at time ``t`` s of a clock with period ``gait_period`` s."""
+    angle = 2.0 * math.pi * t / gait_period
+    return math.sin(angle), math.cos(angle)
+
+
+def extra_features(feet: tuple[float, float], *, contacts: bool, phase: GaitPhase | None, t: float,
+                   gait_period: float) -> tuple[float, ...]:
+    """The entries after the thesis' 13, in :func:`obs_layout`'s order, for the environment and the node alike.
+
+    ``feet`` are the left/right contact flags, ``phase`` the stance machine (``None``: no stance entries;
+    it is first updated with the swing foot's flag), ``t`` the time in s since the clock started.
+    """
+    stance = ()
+    if phase is not None:
+        phase.observe(bool(feet[phase.swing]))
+        stance = phase.features()
+    return (*(feet if contacts else ()), *stance, *(gait_clock(t, gait_period) if gait_period > 0.0 else ()))

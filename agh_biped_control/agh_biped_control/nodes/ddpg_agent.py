@@ -29,7 +29,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from agh_biped_control.gait_phase import STANCE_LAYOUT, GaitPhase
 from agh_biped_control.rl.agent import load_actor
-from agh_biped_control.walker_layout import ACT_LAYOUT, CONTACT_FORCE, CONTACT_LAYOUT, obs_layout
+from agh_biped_control.walker_layout import ACT_LAYOUT, CONTACT_FORCE, CONTACT_LAYOUT, extra_features, obs_layout
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointMessageError, JointVector, from_joint_state, to_joint_trajectory
 from biped_msgs_py.params import Param, declare_parameters
@@ -59,12 +59,11 @@ class DdpgAgent(Node):
         self.net, meta = load_actor(resolve_path(p["actor"]))
         self.gait_period = float(meta.get("gait_period", 0.0))
         trained = tuple(meta.get("obs_layout", ()))
-        contacts, stance = CONTACT_LAYOUT[0] in trained, STANCE_LAYOUT[0] in trained
-        self.use_contacts = contacts or stance
+        self.contact_features, stance = CONTACT_LAYOUT[0] in trained, STANCE_LAYOUT[0] in trained
+        self.use_contacts = self.contact_features or stance
         self.phase = GaitPhase(step_time=float(meta.get("stance_step_time", 0.38))) if stance else None
-        layout = obs_layout(self.gait_period, contacts, stance)
-        self.contact_features = contacts
-        if tuple(meta.get("obs_layout", ())) != layout or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
+        layout = obs_layout(self.gait_period, self.contact_features, stance)
+        if trained != layout or tuple(meta.get("act_layout", ())) != ACT_LAYOUT:
             raise SystemExit(f"ddpg_agent: {p['actor']} was trained with observation {meta.get('obs_layout')} and "
                              f"action {meta.get('act_layout')}; this node builds {list(layout)} -> "
                              f"{list(ACT_LAYOUT)}. Refusing to run.")
@@ -136,19 +135,11 @@ class DdpgAgent(Node):
         qd = self.joints.ordered("velocity", AGH.joint_names, fill=0.0) if self.joints.velocity is not None \
             else np.zeros(4)
         x, z = o.pose.pose.position.x - self.origin[0], o.pose.pose.position.z - self.origin[1]
-        clock = ()
-        if self.gait_period:
-            if self.clock_start is None:
-                self.clock_start = now
-            angle = 2.0 * math.pi * (now - self.clock_start) / self.gait_period
-            clock = (math.sin(angle), math.cos(angle))
-        feet = (self.contact["left"], self.contact["right"])
-        contacts = feet if self.contact_features else ()
-        stance = ()
-        if self.phase is not None:
-            self.phase.observe(bool(feet[self.phase.swing]))
-            stance = self.phase.features()
-        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *contacts, *stance, *clock], dtype=np.float32)
+        if self.clock_start is None:
+            self.clock_start = now
+        extra = extra_features((self.contact["left"], self.contact["right"]), contacts=self.contact_features,
+                               phase=self.phase, t=now - self.clock_start, gait_period=self.gait_period)
+        obs = np.array([pitch, rate, x, z, vx, *q, *qd, *extra], dtype=np.float32)
         return obs if np.all(np.isfinite(obs)) else None
 
     def _tick(self) -> None:
