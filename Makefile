@@ -12,7 +12,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export AMENT_PREFIX_PATH := $(AMENT):$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH),)
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: setup demo test test-repeat lint bench bench-setup clean
+.PHONY: setup demo demo-ismpc test test-repeat lint bench bench-setup clean
 
 setup: $(STAMP)
 
@@ -40,6 +40,13 @@ demo: setup
 	$(VENV)/bin/run_graph bioloid_gait/config/walk_demo.yaml --output-dir out/demo
 	$(VENV)/bin/bag_info out/demo/bag | head -n -1
 	$(PY) -m bioloid_gait.tools.walk_report out/demo/bag out/demo/walk.png
+
+# the same 1 m trial walked on IS-MPC (planner -> walker -> the IK table), the same JSON last line
+demo-ismpc: setup
+	@rm -rf out/demo-ismpc
+	$(VENV)/bin/run_graph bioloid_gait/config/ismpc_walk.yaml --output-dir out/demo-ismpc
+	$(VENV)/bin/bag_info out/demo-ismpc/bag | head -n -1
+	$(PY) -m bioloid_gait.tools.walk_report out/demo-ismpc/bag out/demo-ismpc/walk.png
 
 test: setup
 	$(VENV)/bin/ruff check .

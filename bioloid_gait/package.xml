@@ -9,6 +9,9 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>biped_msgs_py</exec_depend>
+  <exec_depend>agh_biped_control</exec_depend>
+  <exec_depend>biped_sim_bridge</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

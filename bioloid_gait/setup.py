@@ -30,6 +30,7 @@ setup(
         "console_scripts": [
             "gait_generator = bioloid_gait.nodes.gait_generator:main",
             "leg_ik = bioloid_gait.nodes.leg_ik:main",
+            "ismpc_walker = bioloid_gait.nodes.ismpc_walker:main",
             "course_referee = bioloid_gait.nodes.course_referee:main",
             "dynamixel_driver = bioloid_gait.nodes.dynamixel_driver:main",
             "dxl_emulator = bioloid_gait.tools.dxl_emulator:main",

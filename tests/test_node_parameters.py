@@ -26,6 +26,7 @@ NODES = {  # node -> (module, parameters that let it start here without hardware
     "fnac_optimizer": ("bioloid_gait.nodes.fnac_optimizer", {}),
     "gait_generator": ("bioloid_gait.nodes.gait_generator", {}),
     "leg_ik": ("bioloid_gait.nodes.leg_ik", {}),
+    "ismpc_walker": ("bioloid_gait.nodes.ismpc_walker", {}),
     "ddpg_agent": ("agh_biped_control.nodes.ddpg_agent", {}),
     "gait_reference": ("agh_biped_control.nodes.gait_reference", {}),
     "gyems_driver": ("agh_biped_control.nodes.gyems_driver", {"autostart": False, "interface": "virtual"}),

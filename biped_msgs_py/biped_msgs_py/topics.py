@@ -18,6 +18,7 @@ __all__ = [
     "COM_PLAN",
     "COM_REFERENCE",
     "FOOTSTEPS",
+    "FOOTSTEP_PLAN",
     "JOINT_REFERENCE",
     "ZMP_PLAN",
     "ZMP_REFERENCE",
@@ -59,6 +60,7 @@ COM_REFERENCE = "/com_reference"      # geometry_msgs/PointStamped, frame odom
 ZMP_REFERENCE = "/zmp_reference"      # geometry_msgs/PointStamped, frame odom
 COM_PLAN = "/com_plan"                # nav_msgs/Path: the CoM predicted over the MPC horizon
 ZMP_PLAN = "/zmp_plan"                # nav_msgs/Path: the ZMP predicted over the MPC horizon
+FOOTSTEP_PLAN = "/footstep_plan"      # nav_msgs/Path: the footstep plan ismpc_planner follows, latched
 TF = "/tf"                            # tf2_msgs/TFMessage: moving joints, and odom -> base_link in simulation
 TF_STATIC = "/tf_static"              # tf2_msgs/TFMessage: fixed joints, latched
 

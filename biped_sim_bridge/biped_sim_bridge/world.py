@@ -7,6 +7,7 @@ simulation time keeps increasing.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -171,6 +172,7 @@ class BipedWorld:
                 pb.resetJointState(self.body, self.rail_ids[1], z - self._lowest_sole() + lift, 0.0)
                 self._lock_rails(True)
         self.effort[:] = 0.0
+        self.pushes: list[tuple[float, float, np.ndarray]] = []
         self.held = True
         self.fallen = False
         self.standing_height = float(self._base_pose()[0][2])
@@ -268,6 +270,27 @@ class BipedWorld:
             if self.rail_ids and not self.fixed_base:
                 self._lock_rails(False)
 
+    def push(self, force: np.ndarray, duration: float, start: float | None = None) -> None:
+        """Push ``base_link``: ``force`` (N, x y z in ``odom``) at its centre of mass for ``duration`` s.
+
+        The force acts on every physics step that starts at or after ``start`` (sim time in s; ``None``: the next
+        step) and before ``start + duration``, so the impulse is ``force * duration`` to within a step.
+        Pushes add up; a reset clears them. Raises ``ValueError`` for non-finite values or a negative duration.
+        """
+        force = np.asarray(force, dtype=float).reshape(3)
+        t0 = self.time if start is None else float(start)
+        if not (np.all(np.isfinite(force)) and math.isfinite(duration) and math.isfinite(t0)) or duration < 0.0:
+            raise ValueError("a push needs a finite force, start time and a duration >= 0")
+        self.pushes.append((t0, t0 + duration, force))
+
+    def _apply_pushes(self) -> None:
+        t = self.time + 1e-9
+        self.pushes = [p_ for p_ in self.pushes if p_[1] > t]
+        total = sum((f for t0, t1, f in self.pushes if t0 <= t), np.zeros(3))
+        if np.any(total):
+            pos = self.pb.getBasePositionAndOrientation(self.body)[0]
+            self.pb.applyExternalForce(self.body, -1, total.tolist(), list(pos), p.WORLD_FRAME)
+
     # --- stepping -----------------------------------------------------------------------------
     def _joint_states(self) -> tuple[np.ndarray, np.ndarray]:
         js = self.pb.getJointStates(self.body, self.joint_ids)
@@ -306,6 +329,8 @@ class BipedWorld:
                 v, f = self.servos.step(q, qd)
                 pb.setJointMotorControlArray(self.body, self.joint_ids, p.VELOCITY_CONTROL,
                                              targetVelocities=v, forces=f)
+            if self.pushes:
+                self._apply_pushes()
             pb.stepSimulation()
             self.steps += 1
             self.time = self.steps * self.dt

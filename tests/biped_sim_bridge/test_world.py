@@ -176,3 +176,27 @@ def test_agh_base_velocity_is_the_base_link_origin_not_the_torso_com():
         assert v_world_x == pytest.approx(rails[0][1], abs=1e-6)
     finally:
         w.close()
+
+
+def test_a_push_changes_the_robots_momentum_by_its_impulse_and_is_the_same_every_run():
+    def momentum(w):
+        p = np.array(w.pb.getBaseVelocity(w.body)[0]) * w.pb.getDynamicsInfo(w.body, -1)[0]
+        for i in range(w.pb.getNumJoints(w.body)):
+            p += np.array(w.pb.getLinkState(w.body, i, computeLinkVelocity=1)[6]) * w.pb.getDynamicsInfo(w.body, i)[0]
+        return p
+
+    def pushed(force, seed=0):
+        with BipedWorld(robot="bioloid", seed=seed) as w:
+            w.release_hold()
+            w.step(24)
+            w.push(np.array([0.0, force, 0.0]), w.dt * 0.5, w.time + w.dt)  # acts on exactly the second step
+            w.step(1)
+            before = momentum(w)
+            w.step(1)
+            return momentum(w) - before, w.dt
+    dp, dt = pushed(8.5)
+    rest, _ = pushed(0.0)
+    assert abs((dp[1] - rest[1]) - 8.5 * dt) < 0.1 * 8.5 * dt  # the robot's momentum grows by the impulse
+    assert np.array_equal(pushed(8.5)[0], dp)
+    with pytest.raises(ValueError):
+        BipedWorld(robot="bioloid").push(np.array([np.nan, 0.0, 0.0]), 0.1)

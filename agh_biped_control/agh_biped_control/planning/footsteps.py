@@ -11,8 +11,11 @@ A plan is a list of footstep positions ``f_0 .. f_N`` (x, y in m, frame ``odom``
 - ``f_N`` is the last landing; the final double support takes the box to the midpoint of ``f_{N-1}``
   and ``f_N``, reached at ``t_N``, where it stays: the CoM comes to rest over the feet.
 
-The ZMP must stay in a square of side ``foot_size`` around the moving centre. The same layout is
-used on ``/footsteps`` (nav_msgs/Path: pose i = ``f_i``, its header.stamp = ``t_i``).
+The ZMP must stay in a square of side ``foot_size`` around the moving centre (axis-aligned: on a turn the
+square is taken in ``odom``, which a foot longer than ``foot_size`` in every direction contains). Each footstep
+has a heading (``yaws``, rad) and feet alternate sides; ``first_left`` says whether ``f_0`` is the left foot
+(read from the first two footsteps when not given). The same layout is used on ``/footsteps`` and
+``/footstep_plan`` (nav_msgs/Path: pose i = ``f_i``, its orientation the heading, its header.stamp = ``t_i``).
 """
 
 from __future__ import annotations
@@ -38,12 +41,18 @@ class FootstepPlan:
         Single-support duration in s.
     foot_size
         Side of the square ZMP box in m.
+    yaws
+        Heading of each footstep in rad (``None``: all 0).
+    first_left
+        ``f_0`` is the left foot (``None``: the side of ``f_0`` seen from ``f_1``, heading included).
     """
 
     positions: np.ndarray
     times: np.ndarray
     t_ss: float = 0.3
     foot_size: float = 0.1
+    yaws: np.ndarray | None = None
+    first_left: bool | None = None
 
     def __post_init__(self) -> None:
         self.positions = np.asarray(self.positions, dtype=float).reshape(-1, 2)
@@ -51,8 +60,15 @@ class FootstepPlan:
         n = len(self.positions)
         if n < 3 or len(self.times) != n:
             raise ValueError("a plan needs at least 3 footsteps (start, one support, last landing), one time each")
-        if not (np.all(np.isfinite(self.positions)) and np.all(np.isfinite(self.times))):
-            raise ValueError("footstep positions and times must be finite")
+        self.yaws = np.zeros(n) if self.yaws is None else np.asarray(self.yaws, dtype=float).ravel()
+        if len(self.yaws) != n:
+            raise ValueError("one heading per footstep")
+        if not (np.all(np.isfinite(self.positions)) and np.all(np.isfinite(self.times))
+                and np.all(np.isfinite(self.yaws))):
+            raise ValueError("footstep positions, headings and times must be finite")
+        if self.first_left is None:
+            d = self.positions[0] - self.positions[1]
+            self.first_left = bool(-np.sin(self.yaws[1]) * d[0] + np.cos(self.yaws[1]) * d[1] > 0.0)
         gaps = np.diff(self.times)
         if np.any(gaps[1:-1] <= self.t_ss) or gaps[0] <= 0 or gaps[-1] <= self.t_ss:
             raise ValueError(f"each single support ({self.t_ss} s) must end before the next footstep's time")
@@ -135,4 +151,4 @@ def default_plan(*, n_steps: int = 20, stride: float = 0.1, width: float = 0.2, 
         pos.append((x, (side if i % 2 == 0 else -side) * width / 2))
     times = [start_time] + [start_time + t_start + i * step_time for i in range(n_steps)]
     times.append(times[-1] + step_time)
-    return FootstepPlan(np.array(pos), np.array(times), t_ss=t_ss, foot_size=foot_size)
+    return FootstepPlan(np.array(pos), np.array(times), t_ss=t_ss, foot_size=foot_size, first_left=first != "left")

@@ -52,11 +52,17 @@ class TrialRunner:
         self.referee_every = max(1, round(self.world.physics_rate / 50))
         self.ik_misses = 0
 
-    def run(self, params: GaitParams, log: TrialLog | None = None) -> TrialResult:
-        """Reset robot and gait, walk with ``params`` until the trial ends, return the result."""
+    def run(self, params: GaitParams, log: TrialLog | None = None,
+            push: tuple[np.ndarray, float, float] | None = None) -> TrialResult:
+        """Reset robot and gait, walk with ``params`` until the trial ends, return the result.
+
+        ``push`` = (force N in ``odom``, start s, duration s) on ``base_link`` (:meth:`BipedWorld.push`).
+        """
         w = self.world
         gait = GaitGenerator(params, start_pose=tuple(BIOLOID.start_vector()[:6]))
         w.reset()
+        if push is not None:
+            w.push(push[0], push[2], push[1])
         last = BIOLOID.start_vector()
         s = w.state()
         self.judge.start(w.time, float(s.base_position[0]), float(s.base_position[1]))

@@ -30,6 +30,13 @@ interface:=slcan channel:=...``), which then publishes ``/joint_states`` and tak
 robot PC; the bridge publishes neither and keeps the rest. The start pose is held until the driver's first
 command. ``~/unplug`` (std_srvs/Trigger) pulls the cable. Not with lock-step (the driver keeps wall time).
 
+``~/push`` (geometry_msgs/WrenchStamped) pushes the robot: ``wrench.force`` (N) on ``base_link``'s centre of
+mass for ``push_duration`` s, from the physics step at or after ``header.stamp`` (sim time; zero: the next step),
+in ``odom`` (``header.frame_id`` ``odom`` or empty) or ``base_link`` (turned into ``odom`` as the base stands
+when the push arrives). A push with a torque, a non-finite value or another frame is refused and logged; pushes
+are counted on ``/diagnostics``. Stamped pushes sent ahead of time act at the same step on every run, so a
+seeded run stays deterministic.
+
 ``~/pause`` (std_srvs/SetBool) stops the simulation, no steps and no ``/clock``, until it is called with
 ``false``; latched ``~/paused`` (std_msgs/Bool) says when a pause is in effect. In lock-step a pause takes
 effect at a stop once that stop's command has arrived, so every clock published has been acted on, and at
@@ -40,10 +47,12 @@ is the next stop's. That is how ``course_referee`` starts a trial the same way e
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -108,6 +117,7 @@ class SimBridgeConfig:
                            read_only=True, choices=INTERFACES)
     device_link: str = param("", "Device mode: the emulated bus's pty is linked here, the driver's port or channel "
                                  "(empty: no link, the pty's own path is logged)", read_only=True)
+    push_duration: float = param(0.1, "Duration of each push on ~/push, s (sim time)", 0.0, 10.0, read_only=True)
     lockstep_timeout: float = param(1.0, "A lock-step wait this long is reported and the stop's state sent again; "
                                          "the wait goes on, wall s", 0.001, 60.0)
 
@@ -186,9 +196,10 @@ class SimBridge(Node):
             self.create_service(Trigger, "~/unplug", self._on_unplug)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
+        self.create_subscription(WrenchStamped, "~/push", self._on_push, q)
 
         self.counts = {"accepted": 0, "refused": 0, "clamped": 0, "resets": 0, "lockstep_stale": 0,
-                       "lockstep_long_waits": 0}
+                       "lockstep_long_waits": 0, "pushes": 0, "refused_pushes": 0}
         self.latency = TimingWindow(2000)  # sim s from a stamped command's state to its arrival (free-running)
         self.last_problem = ""
         self._fallen_sent: bool | None = None
@@ -243,6 +254,32 @@ class SimBridge(Node):
             self.counts["clamped"] += len(reports)
             self.last_problem = "clamped: " + "; ".join(map(str, reports))
             self.get_logger().warning(self.last_problem, throttle_duration_sec=1.0)
+
+    def _on_push(self, msg: WrenchStamped) -> None:
+        f, tq = msg.wrench.force, msg.wrench.torque
+        force = np.array([f.x, f.y, f.z])
+        frame = msg.header.frame_id or "odom"
+        problem = None
+        if not (np.all(np.isfinite(force)) and all(map(math.isfinite, (tq.x, tq.y, tq.z)))):
+            problem = "non-finite force or torque"
+        elif tq.x or tq.y or tq.z:
+            problem = "a push is a force at the base's centre of mass: torque must be zero"
+        elif frame not in ("odom", "base_link"):
+            problem = f"frame {frame!r}: use odom or base_link"
+        if problem is not None:
+            self.counts["refused_pushes"] += 1
+            self.last_problem = f"refused push: {problem}"
+            self.get_logger().error(self.last_problem, throttle_duration_sec=1.0)
+            return
+        if frame == "base_link":
+            orn = self.world.state().base_orientation
+            force = np.array(self.world.pb.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3) @ force
+        stamp = to_ns(msg.header.stamp) * 1e-9
+        duration = self.params.config.push_duration
+        self.world.push(force, duration, max(stamp, self.world.time) if stamp else None)
+        self.counts["pushes"] += 1
+        self.get_logger().info(f"push of {np.round(force, 3).tolist()} N for {duration:g} s "
+                               f"from t={max(stamp, self.world.time):.3f} s")
 
     def _on_unplug(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
         resp.success = not self.device.unplugged

@@ -1,0 +1,145 @@
+"""Node ``ismpc_walker``: the IS-MPC plan to foot targets, a drop-in alternative to ``gait_generator``.
+
+Takes ``/footstep_plan`` (nav_msgs/Path, latched: ``ismpc_planner``'s plan, the layout of
+:mod:`agh_biped_control.planning.footsteps`, headings in the orientations) and ``/com_plan`` (nav_msgs/Path: the
+CoM predicted over the horizon, pose j at ``header.stamp + j dt``). For each ``/com_plan`` it publishes
+``/foot_targets`` (PoseArray in the hip frames, the layout ``gait_generator`` uses, so ``leg_ik`` and the drivers
+stay as they are) stamped with the plan's instant: the feet for the CoM one planner step on (pose 1), the
+command that instant's state asks for (:class:`~bioloid_gait.gait.footstep_gait.FootstepGait`). The first
+targets move the feet from the start pose over ``stance_time``. ``~/reset`` (Trigger) starts that move again.
+``/diagnostics`` (1 Hz): plans and CoM plans taken or refused. A malformed plan (non-finite, fewer than 3
+footsteps, times not increasing) is refused whole and logged; the last good one stays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Pose, PoseArray
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from std_srvs.srv import Trigger
+
+from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan
+from bioloid_gait.gait.sinusoid import GaitGenerator
+from bioloid_gait.kinematics.leg import quaternion_from_yaw_pitch
+from biped_msgs_py import diagnostics, topics
+from biped_msgs_py.params import ParamBinding, param
+from biped_msgs_py.robots import BIOLOID
+from biped_msgs_py.spin import spin_node
+from biped_msgs_py.stamps import from_time
+
+
+@dataclass(frozen=True)
+class IsmpcWalkerConfig:
+    """``ismpc_walker``'s parameters (read-only: the posture is set at start)."""
+
+    hip_height: float = param(0.155, "Height of the hip frames above the ground, m", 0.05, 0.2, read_only=True)
+    step_height: float = param(0.03, "Lift of a swing foot, m", 0.0, 0.06, read_only=True)
+    roll_compensation: float = param(0.03, "Hip roll added outward to the stance leg in single support, rad",
+                                     0.0, 0.2, read_only=True)
+    com_offset_x: float = param(-0.01, "The CoM in base_link relative to the hips' midpoint, x, m", -0.05, 0.05,
+                                read_only=True)
+    com_offset_y: float = param(0.0, "The CoM in base_link relative to the hips' midpoint, y, m", -0.05, 0.05,
+                                read_only=True)
+    lift_margin: float = param(0.1, "Fraction of a single support at each end when the swing foot only lifts",
+                               0.0, 0.45, read_only=True)
+    stance_time: float = param(0.5, "Time to move from the start pose to the plan's feet, s", 0.05, 10.0,
+                               read_only=True)
+    t_ss: float = param(0.25, "Single-support time of the planner's steps (its t_ss: the plan does not carry it), s",
+                        0.05, 4.0, read_only=True)
+
+
+def step_plan_from_path(msg: Path, t_ss: float) -> StepPlan:
+    """The footstep plan of a ``/footstep_plan`` message; raises ``ValueError`` if it is malformed."""
+    pos = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses], dtype=float).reshape(-1, 2)
+    yaws = np.array([2.0 * math.atan2(ps.pose.orientation.z, ps.pose.orientation.w) for ps in msg.poses])
+    times = np.array([from_time(ps.header.stamp) for ps in msg.poses], dtype=float)
+    if len(pos) < 3 or not (np.all(np.isfinite(pos)) and np.all(np.isfinite(yaws))):
+        raise ValueError("a footstep plan needs at least 3 finite footsteps")
+    if np.any(np.diff(times) <= 0.0):
+        raise ValueError("footstep times must increase")
+    return StepPlan.infer_sides(pos, yaws, times, t_ss)
+
+
+class IsmpcWalkerNode(Node):
+    """Wires :class:`~bioloid_gait.gait.footstep_gait.FootstepGait` to ROS."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("ismpc_walker", **kwargs)
+        self.params = ParamBinding(self, IsmpcWalkerConfig)
+        start = GaitGenerator(start_pose=tuple(BIOLOID.start_vector()[:6])).start_target
+        self.core = FootstepGait(start=(start, start))
+        self._configure(self.params.config)
+        self.plan: StepPlan | None = None
+        self.counts = {"plans": 0, "refused_plans": 0, "com_plans": 0, "refused_com_plans": 0, "targets": 0}
+        self.pub = self.create_publisher(PoseArray, topics.FOOT_TARGETS, topics.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+        self.create_subscription(Path, topics.FOOTSTEP_PLAN, self._on_plan, topics.LATCHED_QOS)
+        self.create_subscription(Path, topics.COM_PLAN, self._on_com_plan, topics.STATE_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_timer(1.0, self._diagnostics)
+
+    def _configure(self, c: IsmpcWalkerConfig) -> None:
+        core = self.core
+        core.hip_height, core.step_height, core.roll_compensation = c.hip_height, c.step_height, c.roll_compensation
+        core.com_offset = np.array([c.com_offset_x, c.com_offset_y])
+        core.lift_margin, core.stance_time = c.lift_margin, c.stance_time
+
+    def _on_plan(self, msg: Path) -> None:
+        try:
+            plan = step_plan_from_path(msg, self.params.config.t_ss)
+        except ValueError as exc:
+            self.counts["refused_plans"] += 1
+            self.get_logger().error(f"refused footstep plan: {exc}", throttle_duration_sec=1.0)
+            return
+        self.plan = plan
+        self.counts["plans"] += 1
+
+    def _on_com_plan(self, msg: Path) -> None:
+        if self.plan is None:
+            self.get_logger().warning("no /footstep_plan yet: no foot targets", throttle_duration_sec=2.0)
+            return
+        poses = msg.poses
+        vals = [v for ps in poses[:2] for v in (ps.pose.position.x, ps.pose.position.y)]
+        if len(poses) < 2 or not all(map(math.isfinite, vals)):
+            self.counts["refused_com_plans"] += 1
+            self.get_logger().error("refused /com_plan: need 2 finite poses", throttle_duration_sec=1.0)
+            return
+        self.counts["com_plans"] += 1
+        t = from_time(poses[1].header.stamp)
+        left, right = self.core.step(self.plan, t, np.array(vals[2:4]))
+        out = PoseArray()
+        out.header.stamp, out.header.frame_id = msg.header.stamp, "hips"
+        for foot in (left, right):
+            pose = Pose()
+            pose.position.x, pose.position.y, pose.position.z = foot.position
+            q = quaternion_from_yaw_pitch(foot.yaw, foot.pitch)
+            pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = q
+            out.poses.append(pose)
+        self.pub.publish(out)
+        self.counts["targets"] += 1
+
+    def _on_reset(self, _req, resp: Trigger.Response) -> Trigger.Response:
+        self.core.reset()
+        resp.success, resp.message = True, "moving the feet from the start pose to the plan's again"
+        return resp
+
+    def _diagnostics(self) -> None:
+        refused = self.counts["refused_plans"] + self.counts["refused_com_plans"]
+        level = diagnostics.WARN if refused or self.plan is None else diagnostics.OK
+        msg = "ok" if level == diagnostics.OK else ("no footstep plan" if self.plan is None else f"{refused} refused")
+        self.pub_diag.publish(diagnostics.diagnostic_array(
+            self.get_clock().now().to_msg(), diagnostics.status("ismpc_walker", level, msg, dict(self.counts))))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the node."""
+    spin_node(IsmpcWalkerNode, args)
+
+
+if __name__ == "__main__":
+    main()

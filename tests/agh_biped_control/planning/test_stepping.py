@@ -1,0 +1,61 @@
+import numpy as np
+
+from agh_biped_control.planning.stepping import SteppingPlanner
+from agh_biped_control.planning.velocity_steps import StepLimits
+
+LIM = StepLimits(step_time=0.35, t_ss=0.25, t_start=0.6, width=0.084, max_length=0.04, max_lateral=0.02,
+                 max_turn=0.25, foot_size=0.04)
+
+
+def walking(adapt=True):
+    p = SteppingPlanner(limits=LIM, dt=0.0125, horizon=1.5, h_com=0.17, adapt=adapt, reach_length=0.07,
+                        reach_width=0.12, adapt_threshold=0.03)
+    p.stand(np.array([0.0, 0.042]), np.array([0.0, -0.042]), 0.0, 0.0)
+    p.command(0.1, 0.0, 0.0, 0.0)
+    t = 0.0
+    while t < 1.8 - 1e-9:  # walk on the model alone, to mid single support (1.65-1.9 s)
+        rep = p.step(t)
+        assert rep.result.ok
+        t += 0.0125
+    return p, t
+
+
+def test_the_plan_stays_ahead_of_the_horizon_while_a_command_lasts():
+    p, t = walking()
+    assert p.walking and p.plan.end_time > t + 1.5
+    assert p.plan.positions[-1, 0] > 0.3
+
+
+def test_a_push_moves_the_next_landing_the_way_it_pushed_within_reach():
+    p, t = walking()
+    land = p._next_landing(t)
+    assert land is not None
+    j, _ = land
+    before = p.plan.positions.copy()
+    com, vel = p.state[:, 0].copy(), p.state[:, 1].copy()
+    vel[1] += 0.5  # a sideways push: 0.5 m/s to the left
+    rep = p.step(t, (com, vel))
+    assert rep.adapted and p.adaptations == 1
+    moved = p.plan.positions[j] - before[j]
+    assert moved[1] > 0.01  # the landing moved left
+    support = p.plan.positions[j - 1]
+    assert abs(p.plan.positions[j, 0] - support[0]) <= 0.07 + 1e-9
+    assert abs(p.plan.positions[j, 1] - support[1]) <= 0.12 + 1e-9  # clipped to the reach
+    assert abs(p.state[1, 1] - vel[1]) < 0.05  # the model continues from the measurement (one step on)
+
+
+def test_matching_measurements_and_a_slow_drift_move_nothing():
+    p, t = walking()
+    for k in range(200):  # 2.5 s of the measurement 4 cm/s behind the model in position, growing slowly
+        com = p.state[:, 0] - np.array([0.0002 * k, 0.0])
+        p.step(t, (com, p.state[:, 1].copy()))
+        t += 0.0125
+    assert p.adaptations == 0
+
+
+def test_without_adaptation_a_push_changes_no_footstep():
+    p, t = walking(adapt=False)
+    before = p.plan.positions.copy()
+    vel = p.state[:, 1] + np.array([0.0, 0.5])
+    rep = p.step(t, (p.state[:, 0].copy(), vel))
+    assert not rep.adapted and np.allclose(p.plan.positions, before)
