@@ -29,7 +29,7 @@ import yaml
 from _common import REPO, finish, ros_environment
 
 ros_environment()
-from bioloid_gait.course.ismpc_trials import IsmpcWalk, Push, WalkLog  # noqa: E402
+from bioloid_gait.course.ismpc_trials import IsmpcWalk, Push  # noqa: E402
 from bioloid_gait.course.trials import TrialRunner  # noqa: E402
 from bioloid_gait.gait.sinusoid import GaitParams  # noqa: E402
 from biped_msgs_py.bag import load_bag  # noqa: E402
@@ -41,8 +41,42 @@ SINE_PUSH_T = 0.5 + 6 * 0.45 + 0.45 / 4  # left foot at its highest (right stanc
 FORWARD = 0.114  # m/s: 4 cm per 0.35 s step
 
 
-def graph_course(seed: int) -> tuple[dict | None, list[float]]:
-    """One 1 m trial through the graph; its result and the planner's reported p50 solve times (ms)."""
+def plot_walk(bag: Path, png: Path) -> None:
+    """CoM, ZMP and the footsteps' ZMP boxes and soles from above (like the thesis' Fig. 4.2), from a recording."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    data = load_bag(bag, ["/com_reference", "/zmp_reference", "/footstep_plan", "/odom"])
+    params = yaml.safe_load((REPO / "bioloid_gait/config/ismpc_bioloid.yaml").read_text())
+    box = params["ismpc_planner"]["ros__parameters"]["foot_size"]
+    fig, ax = plt.subplots(figsize=(14, 4))
+    plan = data["/footstep_plan"].messages[-1]
+    for i, ps in enumerate(plan.poses):
+        x, y = ps.pose.position.x, ps.pose.position.y
+        ax.add_patch(Rectangle((x - 0.05, y - 0.0325), 0.10, 0.065, fill=False, color="0.7", lw=0.6,
+                               label="sole" if i == 0 else None))
+        ax.add_patch(Rectangle((x - box / 2, y - box / 2), box, box, fill=False, color="tab:green", lw=0.8,
+                               label="ZMP box" if i == 0 else None))
+    for topic, colour, label in (("/zmp_reference", "tab:red", "ZMP (plan)"), ("/com_reference", "tab:blue",
+                                                                                 "CoM (plan)")):
+        f = data[topic].fields
+        ax.plot(f["point.x"], f["point.y"], color=colour, lw=1.0, label=label)
+    odom = data["/odom"].fields
+    ax.plot(odom["pose.pose.position.x"], odom["pose.pose.position.y"], color="k", lw=0.6, ls=":",
+            label="base_link (simulated)")
+    ax.axvline(1.0, color="k", ls="--", lw=0.6)
+    ax.set(xlabel="x (m)", ylabel="y (m)", title="IS-MPC walk of the Bioloid, from above (1 m line dashed)")
+    ax.set_aspect("equal")
+    ax.legend(loc="upper left", fontsize=8, ncol=5)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def graph_course(seed: int, png: Path | None = None) -> tuple[dict | None, list[float]]:
+    """One 1 m trial through the graph; its result and the planner's reported largest solve times (ms)."""
     doc = yaml.safe_load((REPO / "bioloid_gait/config/ismpc_walk.yaml").read_text())
     doc["nodes"][0].setdefault("overrides", {})["seed"] = seed
     with tempfile.TemporaryDirectory() as tmp:
@@ -56,6 +90,8 @@ def graph_course(seed: int) -> tuple[dict | None, list[float]]:
             print(f"graph run failed: {res.stdout[-3000:]}", file=sys.stderr)
             return None, []
         diag = load_bag(Path(tmp) / "bag", ["/diagnostics"])["/diagnostics"]
+        if png is not None:
+            plot_walk(Path(tmp) / "bag", png)
         maxes = [float(v["solve_max_ms"]) for m in diag.messages for st in m.status
                  if st.name == "ismpc_planner" and int((v := values_of(st)).get("solves_last_s", 0)) > 0]
         return json.loads(line.split(" ", 1)[1]), maxes
@@ -89,8 +125,8 @@ def ismpc_pushes(seed: int, adapt: bool, iters: int) -> tuple[dict, list[float]]
         solve.extend(r["solve_ms"])
         return not r["fallen"]
     try:
-        out = {"lateral": bisect(make, np.array([0.0, 1.0]), 3.0, iters),
-               "forward": bisect(make, np.array([1.0, 0.0]), 3.0, iters)}
+        out = {"lateral": bisect(make, np.array([0.0, 1.0]), 1.5, iters),
+               "forward": bisect(make, np.array([1.0, 0.0]), 1.5, iters)}
     finally:
         walk.close()
     return out, solve
@@ -103,16 +139,18 @@ def sinusoid_pushes(seed: int, params: GaitParams, iters: int) -> dict:
         res = runner.run(params, push=(np.array([force[0], force[1], 0.0]), SINE_PUSH_T, PUSH_S))
         return not res.fell
     try:
-        return {"lateral": bisect(make, np.array([0.0, 1.0]), 3.0, iters),
-                "forward": bisect(make, np.array([1.0, 0.0]), 3.0, iters)}
+        return {"lateral": bisect(make, np.array([0.0, 1.0]), 1.5, iters),
+                "forward": bisect(make, np.array([1.0, 0.0]), 1.5, iters)}
     finally:
         runner.close()
 
 
 def turn_test(seed: int) -> tuple[float, dict]:
-    """90 deg on the spot from /cmd_vel (angular.z only), steered by the odometry's heading as a user would:
-    turn at 80 % of the planner's largest rate until the heading reaches 90 deg, then zero (the committed steps
-    finish the turn)."""
+    """90 deg on the spot from /cmd_vel (angular.z only), steered by the odometry's heading.
+
+    As a user would: turn at 80 % of the planner's largest rate until the heading reaches 90 deg, then zero (the
+    committed steps finish the turn).
+    """
     walk = IsmpcWalk(seed=seed, adapt=False)
     try:
         wz = walk.limits.max_turn / walk.limits.step_time * 0.8
@@ -133,12 +171,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     ns = parser.parse_args()
     seeds = list(range(1 if ns.quick else ns.seeds))
-    iters = 3 if ns.quick else 6
+    iters = 3 if ns.quick else 7
     params = GaitParams(**yaml.safe_load((REPO / "bioloid_gait/config/hand_tuned.yaml").read_text())
                         ["gait_generator"]["ros__parameters"])
     ismpc_times, ismpc_falls, failures, solve_max = [], 0, 0, []
     for seed in seeds:
-        trial, maxes = graph_course(seed)
+        trial, maxes = graph_course(seed, None if ns.quick or seed else REPO / "benchmarks/results/ismpc_walk.png")
         solve_max += maxes
         if trial is None:
             failures += 1

@@ -84,6 +84,7 @@ ALLOWED = {
     "bioloid_gait.tools.train_gait": set(),  # the simulator only once it runs
     "bioloid_gait.tools.dxl_emulator": set(),
     "bioloid_gait.tools.walk_report": {"rclpy", "mcap"},
+    "bioloid_gait.tools.ismpc_posture": set(),  # the simulator only once it runs
     # agh_biped_control
     "agh_biped_control": set(),
     "agh_biped_control.control.reference_model": set(),

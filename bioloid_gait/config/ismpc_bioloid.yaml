@@ -6,7 +6,7 @@ ismpc_planner:
   ros__parameters:
     dt: 0.0125               # 80 Hz: three physics steps of the 240 Hz simulation
     horizon: 1.5
-    h_com: 0.17
+    h_com: 0.178
     zmp_weight: 100.0
     foot_size: 0.04          # ZMP box side: the sole is 0.10 x 0.065, less a margin for the servos' compliance
     step_time: 0.35
@@ -19,16 +19,17 @@ ismpc_planner:
     reach_length: 0.07       # landing from the support foot, centre to centre (the IK table's +-69 mm)
     reach_width: 0.12
     plan_source: cmd_vel
-    com_offset_x: -0.01      # the CoM in base_link (the walker places the hips by it; the closed loop reads it)
+    com_offset_x: 0.002      # the CoM in base_link (the walker places the hips by it; the closed loop reads it)
     com_offset_y: 0.0
-    com_offset_z: -0.074
-    adapt_threshold: 0.03
+    com_offset_z: -0.067
+    adapt_threshold: 0.06      # above the walk's own capture-point error (4.9 cm at most in a 10 s walk)
 ismpc_walker:
   ros__parameters:
     hip_height: 0.155
     step_height: 0.03
     roll_compensation: 0.03
-    com_offset_x: -0.01      # the planner's
+    com_offset_x: -0.01      # where the walker puts the CoM ahead of the hips: the URDF's 2 mm, less 12 mm found
+                             # in simulation (the body lags its commands; with 2 mm half the walks fell)
     com_offset_y: 0.0
     stance_time: 0.5
     t_ss: 0.25               # the planner's

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from builtin_interfaces.msg import Time
 
-__all__ = ["NS_PER_S", "from_time", "to_ns", "to_time"]
+__all__ = ["NS_PER_S", "from_time", "to_ns", "to_signed_time", "to_time"]
 
 NS_PER_S = 1_000_000_000
 
@@ -14,6 +14,16 @@ def to_time(seconds: float) -> Time:
     ns = round(seconds * 1e9)
     if ns < 0:
         raise ValueError(f"time stamps must not be negative: {seconds}")
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def to_signed_time(seconds: float) -> Time:
+    """Like :func:`to_time`, but times before the clock's zero are kept (``sec`` < 0, ``nanosec`` in [0, 1e9)).
+
+    For times in a plan rather than stamps of events: a standing robot's footstep plan ended before the
+    simulation's clock started. :func:`from_time` reads them back.
+    """
+    ns = round(seconds * 1e9)
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 

@@ -50,7 +50,7 @@ from agh_biped_control.planning.velocity_steps import StepLimits
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.spin import spin_node
-from biped_msgs_py.stamps import from_time, to_time
+from biped_msgs_py.stamps import from_time, to_signed_time, to_time
 
 FOOTSTEPS, COM_REF, ZMP_REF = topics.FOOTSTEPS, topics.COM_REFERENCE, topics.ZMP_REFERENCE
 COM_PLAN, ZMP_PLAN, FOOTSTEP_PLAN = topics.COM_PLAN, topics.ZMP_PLAN, topics.FOOTSTEP_PLAN
@@ -332,7 +332,7 @@ class IsmpcPlanner(Node):
         path.header.stamp, path.header.frame_id = to_time(t), ODOM_FRAME
         for (x, y), yaw, ti in zip(plan.positions, plan.yaws, plan.times, strict=True):
             ps = PoseStamped()
-            ps.header.stamp, ps.header.frame_id = to_time(float(ti)), ODOM_FRAME
+            ps.header.stamp, ps.header.frame_id = to_signed_time(float(ti)), ODOM_FRAME
             ps.pose.position.x, ps.pose.position.y = float(x), float(y)
             ps.pose.orientation.z, ps.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
             path.poses.append(ps)

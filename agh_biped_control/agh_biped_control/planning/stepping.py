@@ -10,12 +10,12 @@ Step adaptation (capture point; Englsberger et al. 2011, Khadiv et al. 2016, the
 adaptation of Scianca et al. 2020 reduced to positions): given the measured CoM and velocity, the measured
 capture point ``xi = c + cd / omega`` is compared with the one the plan expects (the model's). The ZMP can
 absorb a difference only while it stays within the foot: when the difference leaves the support foot's box
-(more than ``foot_size / 2`` on an axis), it will have grown by ``exp(omega tau)`` at the next landing
+(more than ``adapt_threshold`` on an axis; default ``foot_size / 2``), it will have grown by ``exp(omega tau)`` at the next landing
 (``tau`` from now), and that landing - and the steps after it - move by that much, clipped to what the legs
-reach from the support foot (:class:`StepLimits` ``reach_length``, ``reach_width``). The model then continues
-from the measured state. A slow drift between the measured CoM and the model's (feet that slip, odometry that
-drifts: a walk that falls behind its plan without losing its balance) is not a push: the position difference,
-low-passed with time constant ``drift_time``, is taken off the measurement first, so only what changed within
+reach from the support foot (:class:`StepLimits` ``reach_length``, ``reach_width``), once per swing. The model's
+state is left alone (``ismpc_planner``'s ``closed_loop`` replans from the measurement). A slow drift between
+the measured CoM and the model's (feet that slip, odometry that drifts: a walk that falls behind its plan
+without losing its balance) is not a push: the position difference, low-passed with time constant ``drift_time``, is taken off the measurement first, so only what changed within
 about that time counts. Units m, s, rad.
 """
 
@@ -71,6 +71,8 @@ class SteppingPlanner:
         self.adapt_threshold = limits.foot_size / 2 if adapt_threshold is None else adapt_threshold
         self.drift_time = drift_time
         self.drift: np.ndarray | None = None
+        self.cp_error = np.zeros(2)  # the last measured capture point less the plan's (drift taken off), m
+        self._adapted_landing: tuple[int, float] | None = None
         self._mpc_args = dict(dt=dt, horizon=horizon, h_com=h_com, tail=tail, zmp_weight=zmp_weight)
         self.omega = math.sqrt(9.81 / h_com)
         self.steps_ahead = int(math.ceil(horizon / limits.step_time)) + 1
@@ -158,9 +160,13 @@ class SteppingPlanner:
         xi = com + np.asarray(vel, float) / self.omega
         xi_model = self.state[:, 0] + self.state[:, 1] / self.omega
         delta = xi - xi_model
+        self.cp_error = delta
         if np.max(np.abs(delta)) <= self.adapt_threshold:
             return False
         j, t_land = landing
+        if self._adapted_landing == (j, float(self.plan.times[j - 1])):
+            return False  # once per step: the landing has moved for this swing already
+        self._adapted_landing = (j, float(self.plan.times[j - 1]))
         pos = self.plan.positions.copy()
         support, heading = pos[j - 1], float(self.plan.yaws[j - 1])
         want = pos[j] + delta * math.exp(self.omega * max(t_land - t, 0.0))
@@ -174,6 +180,5 @@ class SteppingPlanner:
         pos[j:] += new - pos[j]
         self.set_plan(FootstepPlan(pos, self.plan.times, t_ss=self.lim.t_ss, foot_size=self.lim.foot_size,
                                    yaws=self.plan.yaws, first_left=self.plan.first_left))
-        self.state[:, 0], self.state[:, 1] = com, vel
         self.adaptations += 1
         return True

@@ -91,7 +91,7 @@ class IsmpcWalk:
         return FootstepGait(hip_height=w["hip_height"], step_height=w["step_height"],
                             com_offset=(w["com_offset_x"], w["com_offset_y"]),
                             roll_compensation=w["roll_compensation"], stance_time=w["stance_time"],
-                            start=(start, start))
+                            lift_margin=w.get("lift_margin", 0.1), start=(start, start))
 
     def measured_com(self) -> tuple[np.ndarray, np.ndarray]:
         """CoM (x, y) and velocity as ``ismpc_planner`` estimates them from ``/odom`` and ``/imu``.
@@ -110,8 +110,10 @@ class IsmpcWalk:
     def run(self, *, command: tuple[float, float, float] = (0.0, 0.0, 0.0), command_at: float = 0.5,
             push: Push | None = None, until: float = 60.0, course: CourseJudge | None = None,
             log: WalkLog | None = None) -> TrialResult | dict:
-        """Walk from the start pose with ``command`` (vx, vy m/s, wz rad/s, from ``command_at`` s); see
-        :meth:`run_commands`."""
+        """Walk from the start pose with ``command`` (vx, vy m/s, wz rad/s, from ``command_at`` s).
+
+        See :meth:`run_commands`.
+        """
         return self.run_commands([(command_at, command)], push=push, until=until, course=course, log=log)
 
     def run_commands(self, commands: list[tuple[float, tuple[float, float, float]]], *, push: Push | None = None,
@@ -131,8 +133,9 @@ class IsmpcWalk:
         planner, gait = self._planner(), self._gait()
         half = self.limits.width / 2
         planner.stand(np.array([0.0, half]), np.array([0.0, -half]), 0.0, 0.0)
+        t0 = w.time  # the world's clock runs on across resets: every time here is from this walk's start
         if push is not None:
-            w.push(np.array(push.force), push.duration, push.start)
+            w.push(np.array(push.force), push.duration, t0 + push.start)
         last = BIOLOID.start_vector()
         min_speed = float(self.ikp.get("min_speed", 0.012))
         if course is not None:
@@ -141,7 +144,7 @@ class IsmpcWalk:
         cycle, result, pending = 0, None, list(commands)
         while result is None:
             t = cycle * dt
-            while w.time < t - 1e-9:  # the first physics step at or after the cycle's time, as the lock-step stops
+            while w.time - t0 < t - 1e-9:  # the first physics step at or after the cycle's time, as lock-step stops
                 w.step()
             while pending and t >= pending[0][0] - 1e-9:
                 planner.command(*pending.pop(0)[1], t)
@@ -166,8 +169,8 @@ class IsmpcWalk:
             s = w.state()
             if course is not None:
                 result = course.update(w.time, float(s.base_position[0]), float(s.base_position[1]), s.fallen)
-            elif s.fallen or w.time >= until:
-                result = {"fallen": bool(s.fallen), "time": w.time, "base": s.base_position.tolist(),
+            elif s.fallen or w.time - t0 >= until:
+                result = {"fallen": bool(s.fallen), "time": w.time - t0, "base": s.base_position.tolist(),
                           "yaw": float(s.rpy[2]), "adaptations": planner.adaptations,
                           "solve_ms": list(planner.mpc.stats.times_ms)}
         return result

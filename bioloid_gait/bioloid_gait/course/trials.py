@@ -56,13 +56,14 @@ class TrialRunner:
             push: tuple[np.ndarray, float, float] | None = None) -> TrialResult:
         """Reset robot and gait, walk with ``params`` until the trial ends, return the result.
 
-        ``push`` = (force N in ``odom``, start s, duration s) on ``base_link`` (:meth:`BipedWorld.push`).
+        ``push`` = (force N in ``odom``, start s from the trial's start, duration s) on ``base_link``
+        (:meth:`BipedWorld.push`).
         """
         w = self.world
         gait = GaitGenerator(params, start_pose=tuple(BIOLOID.start_vector()[:6]))
         w.reset()
         if push is not None:
-            w.push(push[0], push[2], push[1])
+            w.push(push[0], push[2], w.time + push[1])
         last = BIOLOID.start_vector()
         s = w.state()
         self.judge.start(w.time, float(s.base_position[0]), float(s.base_position[1]))

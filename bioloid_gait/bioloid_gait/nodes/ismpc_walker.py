@@ -41,8 +41,8 @@ class IsmpcWalkerConfig:
     step_height: float = param(0.03, "Lift of a swing foot, m", 0.0, 0.06, read_only=True)
     roll_compensation: float = param(0.03, "Hip roll added outward to the stance leg in single support, rad",
                                      0.0, 0.2, read_only=True)
-    com_offset_x: float = param(-0.01, "The CoM in base_link relative to the hips' midpoint, x, m", -0.05, 0.05,
-                                read_only=True)
+    com_offset_x: float = param(-0.01, "Where the hips are placed: the CoM reference less this, x (the URDF's CoM "
+                                       "offset, less any lead the robot needs), m", -0.05, 0.05, read_only=True)
     com_offset_y: float = param(0.0, "The CoM in base_link relative to the hips' midpoint, y, m", -0.05, 0.05,
                                 read_only=True)
     lift_margin: float = param(0.1, "Fraction of a single support at each end when the swing foot only lifts",

@@ -429,7 +429,8 @@ class SimBridge(Node):
             self.measured_rtf = (self.world.time - sim0) / (now - wall0)
         self._rtf_window = (now, self.world.time)
         problem = self.counts["refused"] or self.counts["clamped"] or self.counts["lockstep_long_waits"] \
-            or self.counts["lockstep_stale"] or (self.device is not None and self.device.unplugged)
+            or self.counts["lockstep_stale"] or self.counts["refused_pushes"] \
+            or (self.device is not None and self.device.unplugged)
         values = {"sim_time_s": f"{self.world.time:.4f}", "real_time_factor": f"{self.measured_rtf:.2f}",
                   "held": self.world.held, "fallen": self.world.fallen, "paused": self.paused,
                   "waiting_for_command": self.lock is not None and self.lock.at_stop and not self.lock.ready,

@@ -104,3 +104,44 @@ def test_a_new_odom_timeout_takes_effect_at_run_time(ros, start_node, node_param
     assert params.set("odom_timeout", 0.01)[0]
     used, stale = counts_over(2.0)
     assert stale > 2 * used  # 10 ms: most cycles find it too old
+
+
+def test_cmd_vel_walks_clipped_steps_published_on_footstep_plan_and_a_zero_command_stops(ros, start_node):
+    import math
+
+    from geometry_msgs.msg import Twist
+
+    start_node("agh_biped_control.nodes.ismpc_planner", plan_source="cmd_vel", dt=0.0125, horizon=1.5,
+               h_com=0.178, width=0.084, step_time=0.35, t_ss=0.25, t_start=0.6, foot_size=0.04,
+               max_step_length=0.04, max_step_lateral=0.02, max_turn=0.25)
+    probe = ros.node()
+    plans: list[Path] = []
+    diag: list[DiagnosticArray] = []
+    probe.create_subscription(Path, topics.FOOTSTEP_PLAN, plans.append, topics.LATCHED_QOS)
+    probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diag.append, 100)
+    cmd = probe.create_publisher(Twist, topics.CMD_VEL, topics.STATE_QOS)
+    ros.wait_for(lambda: plans, what="the standing plan")
+    assert len(plans[-1].poses) == 3  # standing: both feet down, the plan over
+    ys = sorted(ps.pose.position.y for ps in plans[-1].poses)
+    assert abs(ys[0] + 0.042) < 1e-9 and abs(ys[-1] - 0.042) < 1e-9
+    ros.wait_for(lambda: cmd.get_subscription_count() > 0, what="/cmd_vel subscription")
+
+    bad = Twist()
+    bad.linear.x = math.nan
+    cmd.publish(bad)
+    ros.wait_for(lambda: latest_value(diag, "refused_plans", "ismpc_planner") == "1", what="NaN command refused")
+    fast = Twist()
+    fast.linear.x = 1.0  # far beyond 4 cm per 0.35 s step
+    cmd.publish(fast)
+    ros.wait_for(lambda: len(plans[-1].poses) > 6, what="a walking plan")
+    xs = [ps.pose.position.x for ps in plans[-1].poses]
+    assert max(abs(b - a) for a, b in zip(xs[1:-2], xs[2:-1], strict=True)) <= 0.04 + 1e-9  # clipped steps
+    assert xs[-2] > 0.1
+    ros.wait_for(lambda: latest_value(diag, "clipped_commands", "ismpc_planner") not in (None, "0"),
+                 what="clipping reported")
+    assert latest_value(diag, "walking", "ismpc_planner") == "True"
+    cmd.publish(Twist())  # stop
+    ros.wait_for(lambda: latest_value(diag, "walking", "ismpc_planner") == "False", what="stopped")
+    last = plans[-1].poses
+    assert abs(last[-1].pose.position.x - last[-2].pose.position.x) < 1e-9  # the feet together, side by side
+    assert abs(abs(last[-1].pose.position.y - last[-2].pose.position.y) - 0.084) < 1e-9

@@ -41,7 +41,8 @@ def test_a_push_moves_the_next_landing_the_way_it_pushed_within_reach():
     support = p.plan.positions[j - 1]
     assert abs(p.plan.positions[j, 0] - support[0]) <= 0.07 + 1e-9
     assert abs(p.plan.positions[j, 1] - support[1]) <= 0.12 + 1e-9  # clipped to the reach
-    assert abs(p.state[1, 1] - vel[1]) < 0.05  # the model continues from the measurement (one step on)
+    again = p.step(t + 0.0125, (p.state[:, 0].copy(), p.state[:, 1] + np.array([0.0, 0.5])))
+    assert not again.adapted  # once per swing
 
 
 def test_matching_measurements_and_a_slow_drift_move_nothing():

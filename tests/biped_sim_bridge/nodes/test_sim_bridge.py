@@ -297,3 +297,33 @@ def test_body_and_clock_rates_and_the_latency_of_stamped_commands(ros, bridge):
     ros.wait_for(answer, timeout=20.0, what="command latency on /diagnostics")
     p50, p99 = (float(probe.last_value(f"command_latency_{q}_ms")) for q in ("p50", "p99"))
     assert 0.0 <= p50 <= p99 < 1000.0
+
+
+def test_a_push_moves_the_robot_and_bad_pushes_are_refused(ros, bridge):
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+
+    bridge(robot="bioloid", real_time_factor=2.0, push_duration=0.2)
+    probe = Probe(ros)
+    odom: list[Odometry] = []
+    probe.node.create_subscription(Odometry, topics.ODOM, odom.append, 1000)
+    pub = probe.node.create_publisher(WrenchStamped, "/sim_bridge/push", 10)
+    ros.wait_for(lambda: pub.get_subscription_count() > 0 and probe.cmd.get_subscription_count() > 0,
+                 what="push and command subscriptions")
+    probe.cmd.publish(to_joint_trajectory(JointVector(BIOLOID.joint_names, position=BIOLOID.start_vector())))
+    ros.wait_for(lambda: probe.last_value("held") == "False", what="the robot released")
+
+    def push(frame="odom", fy=30.0, torque=0.0, stamp=0.0):
+        m = WrenchStamped()
+        m.header.frame_id, m.header.stamp = frame, to_time(stamp)
+        m.wrench.force.y, m.wrench.torque.z = fy, torque
+        pub.publish(m)
+    for bad in ({"fy": math.inf}, {"torque": 1.0}, {"frame": "map"}):
+        push(**bad)
+    ros.wait_for(lambda: probe.last_value("refused_pushes") == "3", what="three refused pushes")
+    assert probe.last_value("pushes") == "0"
+    assert all(abs(m.pose.pose.position.y) < 0.01 for m in odom[-20:])  # nothing of them reached the robot
+    push(fy=30.0)  # 6 N s sideways: the robot goes over
+    ros.wait_for(lambda: probe.last_value("pushes") == "1", what="the push counted")
+    ros.wait_for(lambda: probe.latched.get("fallen") is True, timeout=20.0, what="the pushed robot falls")
+    assert max(m.pose.pose.position.y for m in odom) > 0.05
