@@ -10,13 +10,14 @@ Step adaptation (capture point; Englsberger et al. 2011, Khadiv et al. 2016, the
 adaptation of Scianca et al. 2020 reduced to positions): given the measured CoM and velocity, the measured
 capture point ``xi = c + cd / omega`` is compared with the one the plan expects (the model's). The ZMP can
 absorb a difference only while it stays within the foot: when the difference leaves the support foot's box
-(more than ``adapt_threshold`` on an axis; default ``foot_size / 2``), it will have grown by ``exp(omega tau)`` at the next landing
-(``tau`` from now), and that landing - and the steps after it - move by that much, clipped to what the legs
-reach from the support foot (:class:`StepLimits` ``reach_length``, ``reach_width``), once per swing. The model's
-state is left alone (``ismpc_planner``'s ``closed_loop`` replans from the measurement). A slow drift between
-the measured CoM and the model's (feet that slip, odometry that drifts: a walk that falls behind its plan
-without losing its balance) is not a push: the position difference, low-passed with time constant ``drift_time``, is taken off the measurement first, so only what changed within
-about that time counts. Units m, s, rad.
+(more than ``adapt_threshold`` on an axis; default ``foot_size / 2``), it will have grown by
+``exp(omega tau)`` at the next landing (``tau`` from now), and that landing - and the steps after it - move by
+that much, clipped to what the legs reach from the support foot (``reach_length``, ``reach_width``), once per
+swing. The model's state is left alone (``ismpc_planner``'s ``closed_loop`` replans from the measurement). A
+slow drift between the measured CoM and the model's (feet that slip, odometry that drifts: a walk that falls
+behind its plan without losing its balance) is not a push: the position difference, low-passed with time
+constant ``drift_time``, is taken off the measurement first, so only what changed within about that time
+counts. Units m, s, rad.
 """
 
 from __future__ import annotations
