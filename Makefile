@@ -63,7 +63,7 @@ bench-setup: setup
 	$(PY) -m pip install --quiet -r requirements-bench.txt
 
 bench: bench-setup
-	for b in sim_speed gait_ik bus_cycle fnac_vs_baselines mrac_tracking agh_identification ismpc_solve walker_learning soak graph_timing walker_latency live_view ax12_rig sim_devices; do $(PY) benchmarks/$$b.py --quick | tail -n 1; done
+	for b in sim_speed gait_ik bus_cycle fnac_vs_baselines mrac_tracking agh_identification ismpc_solve bioloid_ismpc_walk walker_learning soak graph_timing walker_latency live_view ax12_rig sim_devices; do $(PY) benchmarks/$$b.py --quick | tail -n 1; done
 
 clean:
 	rm -rf $(VENV) $(AMENT) setup.bash out build install log

@@ -58,18 +58,20 @@ class SteppingPlanner:
     reach_length, reach_width
         The landing's largest offset from the support foot, forward/backward and sideways (centre to centre), m.
     adapt_threshold
-        Capture-point error (m, per axis) beyond which the footsteps move (``None``: half the ZMP box).
+        Capture-point error (m) beyond which the footsteps move: one for both axes or (x, y) (``None``: half the
+        ZMP box).
     drift_time
         Time constant of the drift taken off the measured CoM, s.
     """
 
     def __init__(self, *, limits: StepLimits, dt: float = 0.01, horizon: float = 2.0, h_com: float = 0.6,
                  tail: str = "anticipative", zmp_weight: float = 100.0, adapt: bool = False,
-                 reach_length: float = 0.2, reach_width: float = 0.3, adapt_threshold: float | None = None,
+                 reach_length: float = 0.2, reach_width: float = 0.3, adapt_threshold: float | tuple[float, float] | None = None,
                  drift_time: float = 1.0) -> None:
         self.lim, self.dt, self.adapt = limits, dt, adapt
         self.reach_length, self.reach_width = reach_length, reach_width
-        self.adapt_threshold = limits.foot_size / 2 if adapt_threshold is None else adapt_threshold
+        self.adapt_threshold = np.broadcast_to(np.asarray(limits.foot_size / 2 if adapt_threshold is None
+                                                          else adapt_threshold, dtype=float), (2,))
         self.drift_time = drift_time
         self.drift: np.ndarray | None = None
         self.cp_error = np.zeros(2)  # the last measured capture point less the plan's (drift taken off), m
@@ -162,7 +164,7 @@ class SteppingPlanner:
         xi_model = self.state[:, 0] + self.state[:, 1] / self.omega
         delta = xi - xi_model
         self.cp_error = delta
-        if np.max(np.abs(delta)) <= self.adapt_threshold:
+        if np.all(np.abs(delta) <= self.adapt_threshold):
             return False
         j, t_land = landing
         if self._adapted_landing == (j, float(self.plan.times[j - 1])):
@@ -170,7 +172,9 @@ class SteppingPlanner:
         self._adapted_landing = (j, float(self.plan.times[j - 1]))
         pos = self.plan.positions.copy()
         support, heading = pos[j - 1], float(self.plan.yaws[j - 1])
-        want = pos[j] + delta * math.exp(self.omega * max(t_land - t, 0.0))
+        # the ZMP absorbs an axis whose error is within its threshold: only the others move the landing
+        over = np.where(np.abs(delta) > self.adapt_threshold, delta, 0.0)
+        want = pos[j] + over * math.exp(self.omega * max(t_land - t, 0.0))
         c, s = math.cos(heading), math.sin(heading)
         rel = want - support
         x, y = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]

@@ -38,6 +38,7 @@ def test_a_push_moves_the_next_landing_the_way_it_pushed_within_reach():
     assert rep.adapted and p.adaptations == 1
     moved = p.plan.positions[j] - before[j]
     assert moved[1] > 0.01  # the landing moved left
+    assert moved[0] == 0.0  # the forward error was within its threshold: the ZMP absorbs it
     support = p.plan.positions[j - 1]
     assert abs(p.plan.positions[j, 0] - support[0]) <= 0.07 + 1e-9
     assert abs(p.plan.positions[j, 1] - support[1]) <= 0.12 + 1e-9  # clipped to the reach
