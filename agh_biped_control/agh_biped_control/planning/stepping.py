@@ -66,8 +66,8 @@ class SteppingPlanner:
 
     def __init__(self, *, limits: StepLimits, dt: float = 0.01, horizon: float = 2.0, h_com: float = 0.6,
                  tail: str = "anticipative", zmp_weight: float = 100.0, adapt: bool = False,
-                 reach_length: float = 0.2, reach_width: float = 0.3, adapt_threshold: float | tuple[float, float] | None = None,
-                 drift_time: float = 1.0) -> None:
+                 reach_length: float = 0.2, reach_width: float = 0.3,
+                 adapt_threshold: float | tuple[float, float] | None = None, drift_time: float = 1.0) -> None:
         self.lim, self.dt, self.adapt = limits, dt, adapt
         self.reach_length, self.reach_width = reach_length, reach_width
         self.adapt_threshold = np.broadcast_to(np.asarray(limits.foot_size / 2 if adapt_threshold is None
