@@ -19,6 +19,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -75,8 +76,11 @@ def plot_walk(bag: Path, png: Path) -> None:
     plt.close(fig)
 
 
-def graph_course(seed: int, png: Path | None = None) -> tuple[dict | None, list[float]]:
-    """One 1 m trial through the graph; its result and the planner's reported largest solve times (ms)."""
+def graph_course(seed: int, keep: Path | None = None) -> tuple[dict | None, list[float]]:
+    """One 1 m trial through the graph; its result and the planner's reported largest solve times (ms).
+
+    With ``keep``, the recording is copied there (for the plot, drawn once the results are written).
+    """
     doc = yaml.safe_load((REPO / "bioloid_gait/config/ismpc_walk.yaml").read_text())
     doc["nodes"][0].setdefault("overrides", {})["seed"] = seed
     with tempfile.TemporaryDirectory() as tmp:
@@ -90,8 +94,8 @@ def graph_course(seed: int, png: Path | None = None) -> tuple[dict | None, list[
             print(f"graph run failed: {res.stdout[-3000:]}", file=sys.stderr)
             return None, []
         diag = load_bag(Path(tmp) / "bag", ["/diagnostics"])["/diagnostics"]
-        if png is not None:
-            plot_walk(Path(tmp) / "bag", png)
+        if keep is not None:
+            shutil.copytree(Path(tmp) / "bag", keep)
         maxes = [float(v["solve_max_ms"]) for m in diag.messages for st in m.status
                  if st.name == "ismpc_planner" and int((v := values_of(st)).get("solves_last_s", 0)) > 0]
         return json.loads(line.split(" ", 1)[1]), maxes
@@ -175,8 +179,9 @@ def main() -> None:
     params = GaitParams(**yaml.safe_load((REPO / "bioloid_gait/config/hand_tuned.yaml").read_text())
                         ["gait_generator"]["ros__parameters"])
     ismpc_times, ismpc_falls, failures, solve_max = [], 0, 0, []
+    kept = Path(tempfile.mkdtemp())
     for seed in seeds:
-        trial, maxes = graph_course(seed, None if ns.quick or seed else REPO / "benchmarks/results/ismpc_walk.png")
+        trial, maxes = graph_course(seed, None if ns.quick or seed else kept / "bag")
         solve_max += maxes
         if trial is None:
             failures += 1
@@ -217,6 +222,9 @@ def main() -> None:
              "solve_p99_le_1_ms": ismpc["solve_p99_ms"] <= 1.0, "turn_err_le_10_deg": turn_err <= 10.0}
     finish("bioloid_ismpc_walk", {"ismpc": ismpc, "sinusoid": sinusoid, "median_travel_time_s": median,
                                   "seeds": seeds, "goals": goals}, ns.quick)
+    if (kept / "bag").exists():  # after the results: the plot is the run's output, not part of the tree it ran on
+        plot_walk(kept / "bag", REPO / "benchmarks/results/ismpc_walk.png")
+    shutil.rmtree(kept, ignore_errors=True)
 
 
 if __name__ == "__main__":
