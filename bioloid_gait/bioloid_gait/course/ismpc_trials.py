@@ -146,12 +146,12 @@ class IsmpcWalk:
             t = cycle * dt
             while w.time - t0 < t - 1e-9:  # the first physics step at or after the cycle's time, as lock-step stops
                 w.step()
+            plan = planner.plan  # the walker takes a plan from the cycle after the one that made it, as in the graph
             while pending and t >= pending[0][0] - 1e-9:
                 planner.command(*pending.pop(0)[1], t)
             if teleop is not None and (cmd := teleop(t, float(w.state().rpy[2]))) is not None:
                 planner.command(*cmd, t)
             planner.step(t, self.measured_com() if self.adapt else None)
-            plan = planner.plan
             sp = StepPlan(plan.positions, plan.yaws, plan.times, plan.t_ss, bool(plan.first_left))
             feet = gait.step(sp, t + dt, planner.state[:, 0])
             q, _ = self.ik.solve_legs(feet, last)

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, fields
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseArray, Twist
+from geometry_msgs.msg import PoseArray, Twist
 from rclpy.node import Node
 from rclpy.time import Time as RclTime
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -23,7 +23,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import SetBool, Trigger
 
 from bioloid_gait.gait.sinusoid import PARAM_BOX, GaitGenerator, GaitOutput, GaitParams
-from bioloid_gait.kinematics.leg import quaternion_from_yaw_pitch
+from bioloid_gait.nodes.foot_targets import foot_targets_message
 from biped_msgs_py import topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import BIOLOID
@@ -158,16 +158,7 @@ class GaitGeneratorNode(Node):
 
     def publish(self, out: GaitOutput, stamp: Time) -> None:
         """Publish the foot targets (stamped ``stamp``) and the gait state."""
-        msg = PoseArray()
-        msg.header.stamp = stamp
-        msg.header.frame_id = "hips"
-        for foot in (out.left, out.right):
-            pose = Pose()
-            pose.position.x, pose.position.y, pose.position.z = foot.position
-            q = quaternion_from_yaw_pitch(foot.yaw, foot.pitch)
-            pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = q
-            msg.poses.append(pose)
-        self.pub_feet.publish(msg)
+        self.pub_feet.publish(foot_targets_message((out.left, out.right), stamp))
         state = Float64MultiArray(data=[out.phase, out.amplitude, out.stance_blend, out.stride_length,
                                         out.yaw_amplitude])
         state.layout.dim = [MultiArrayDimension(label=STATE_LABELS, size=5, stride=5)]

@@ -5,8 +5,12 @@ Takes ``/footstep_plan`` (nav_msgs/Path, latched: ``ismpc_planner``'s plan, the 
 CoM predicted over the horizon, pose j at ``header.stamp + j dt``). For each ``/com_plan`` it publishes
 ``/foot_targets`` (PoseArray in the hip frames, the layout ``gait_generator`` uses, so ``leg_ik`` and the drivers
 stay as they are) stamped with the plan's instant: the feet for the CoM one planner step on (pose 1), the
-command that instant's state asks for (:class:`~bioloid_gait.gait.footstep_gait.FootstepGait`). The first
-targets move the feet from the start pose over ``stance_time``. ``~/reset`` (Trigger) starts that move again.
+command that instant's state asks for (:class:`~bioloid_gait.gait.footstep_gait.FootstepGait`). A footstep plan
+applies to the ``/com_plan`` stamped after its own ``header.stamp`` (the planner's cycle that made it): the two
+arrive on different topics in no set order, and this way every run pairs them the same (a replan keeps the
+footsteps under way, so the cycle in between is walked on the previous plan alike). Until a plan applies the
+feet hold the start pose; then they move from it to the plan's over ``stance_time``. ``~/reset`` (Trigger)
+forgets the plans and starts that move again.
 ``/diagnostics`` (1 Hz): plans and CoM plans taken or refused. A malformed plan (non-finite, fewer than 3
 footsteps, times not increasing) is refused whole and logged; the last good one stays.
 """
@@ -18,19 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import PoseArray
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan
 from bioloid_gait.gait.sinusoid import GaitGenerator
-from bioloid_gait.kinematics.leg import quaternion_from_yaw_pitch
+from bioloid_gait.nodes.foot_targets import foot_targets_message
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import BIOLOID
 from biped_msgs_py.spin import spin_node
-from biped_msgs_py.stamps import from_time
+from biped_msgs_py.stamps import from_time, to_ns
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,7 @@ class IsmpcWalkerNode(Node):
         self.core = FootstepGait(start=(start, start))
         self._configure(self.params.config)
         self.plan: StepPlan | None = None
+        self.pending: list[tuple[int, StepPlan]] = []  # (ns after which it applies, plan), newest last
         self.counts = {"plans": 0, "refused_plans": 0, "com_plans": 0, "refused_com_plans": 0, "targets": 0}
         self.pub = self.create_publisher(PoseArray, topics.FOOT_TARGETS, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
@@ -96,12 +101,15 @@ class IsmpcWalkerNode(Node):
             self.counts["refused_plans"] += 1
             self.get_logger().error(f"refused footstep plan: {exc}", throttle_duration_sec=1.0)
             return
-        self.plan = plan
+        self.pending = [*self.pending[-7:], (to_ns(msg.header.stamp), plan)]  # bounded
         self.counts["plans"] += 1
 
     def _on_com_plan(self, msg: Path) -> None:
+        stamp = to_ns(msg.header.stamp)
+        while self.pending and self.pending[0][0] < stamp:  # plans made before this cycle apply from it on
+            self.plan = self.pending.pop(0)[1]
         if self.plan is None:
-            self.get_logger().warning("no /footstep_plan yet: no foot targets", throttle_duration_sec=2.0)
+            self._publish(self.core.start, msg.header.stamp)  # hold the start pose: no plan applies yet
             return
         poses = msg.poses
         vals = [v for ps in poses[:2] for v in (ps.pose.position.x, ps.pose.position.y)]
@@ -111,21 +119,16 @@ class IsmpcWalkerNode(Node):
             return
         self.counts["com_plans"] += 1
         t = from_time(poses[1].header.stamp)
-        left, right = self.core.step(self.plan, t, np.array(vals[2:4]))
-        out = PoseArray()
-        out.header.stamp, out.header.frame_id = msg.header.stamp, "hips"
-        for foot in (left, right):
-            pose = Pose()
-            pose.position.x, pose.position.y, pose.position.z = foot.position
-            q = quaternion_from_yaw_pitch(foot.yaw, foot.pitch)
-            pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = q
-            out.poses.append(pose)
-        self.pub.publish(out)
+        self._publish(self.core.step(self.plan, t, np.array(vals[2:4])), msg.header.stamp)
+
+    def _publish(self, feet, stamp) -> None:
+        self.pub.publish(foot_targets_message(feet, stamp))
         self.counts["targets"] += 1
 
     def _on_reset(self, _req, resp: Trigger.Response) -> Trigger.Response:
         self.core.reset()
-        resp.success, resp.message = True, "moving the feet from the start pose to the plan's again"
+        self.plan, self.pending = None, []
+        resp.success, resp.message = True, "plans forgotten: the feet hold the start pose until the next plan"
         return resp
 
     def _diagnostics(self) -> None:
