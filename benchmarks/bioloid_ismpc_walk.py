@@ -37,9 +37,11 @@ from biped_msgs_py.bag import load_bag  # noqa: E402
 from biped_msgs_py.diagnostics import values_of  # noqa: E402
 
 PUSH_S = 0.1
-ISMPC_PUSH_T = 1.1 + 6 * 0.35 + 0.125  # mid single support of step 6 (right foot), command at 0.5 s
+_P = yaml.safe_load((REPO / "bioloid_gait/config/ismpc_bioloid.yaml").read_text())["ismpc_planner"]["ros__parameters"]
+# mid single support of step 6 (a right foot: the left swings first), the command at 0.5 s
+ISMPC_PUSH_T = 0.5 + _P["t_start"] + 6 * _P["step_time"] + _P["t_ss"] / 2
 SINE_PUSH_T = 0.5 + 6 * 0.45 + 0.45 / 4  # left foot at its highest (right stance), cycle 6
-FORWARD = 0.114  # m/s: 4 cm per 0.35 s step
+FORWARD = _P["max_step_length"] / _P["step_time"]  # m/s: the longest step
 
 
 def plot_walk(bag: Path, png: Path) -> None:

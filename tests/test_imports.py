@@ -78,7 +78,7 @@ ALLOWED = {
     "bioloid_gait.nodes.gait_generator": {"rclpy"},
     "bioloid_gait.nodes.leg_ik": {"rclpy"},
     "bioloid_gait.nodes.ismpc_walker": {"rclpy"},
-    "bioloid_gait.nodes.foot_targets": set(),
+    "bioloid_gait.messages": set(),
     "bioloid_gait.nodes.course_referee": {"rclpy"},
     "bioloid_gait.nodes.fnac_optimizer": {"rclpy"},
     "bioloid_gait.nodes.dynamixel_driver": {"rclpy"},

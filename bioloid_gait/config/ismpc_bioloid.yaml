@@ -9,11 +9,12 @@ ismpc_planner:
     h_com: 0.178
     zmp_weight: 100.0
     foot_size: 0.04          # ZMP box side: the sole is 0.10 x 0.065, less a margin for the servos' compliance
-    step_time: 0.35
-    t_ss: 0.25
+    step_time: 0.3
+    t_ss: 0.22
     t_start: 0.6
     width: 0.084             # sole centres: hips 0.074 apart, each sole 5 mm outward
-    max_step_length: 0.04
+    max_step_length: 0.045   # longer steps slip more (docs/bioloid_gait.md)
+    max_step_back: 0.0       # backward walks fell in simulation (2-3 of 3 seeds at 2-6 cm/s): refused by clipping
     max_step_lateral: 0.02
     max_turn: 0.25
     reach_length: 0.07       # landing from the support foot, centre to centre (the IK table's +-69 mm)
@@ -28,11 +29,12 @@ ismpc_walker:
     hip_height: 0.155
     step_height: 0.03
     roll_compensation: 0.03
-    com_offset_x: -0.01      # where the walker puts the CoM ahead of the hips: the URDF's 2 mm, less 12 mm found
-                             # in simulation (the body lags its commands; with 2 mm half the walks fell)
+    com_offset_x: 0.002      # the planner's (the URDF's)
     com_offset_y: 0.0
     stance_time: 0.5
-    t_ss: 0.25               # the planner's
+    lead_time: 0.12          # the hips on the CoM the plan predicts 0.12 s on: the servos lag their goals (without
+                             # it half the walks fell; 0.1-0.15 s walk best, 0.2 s falls)
+    t_ss: 0.22               # the planner's
 leg_ik:
   ros__parameters:
     min_speed: 0.5           # a servo held at a crawl yields under load (docs/bioloid_gait.md, "IS-MPC walking")

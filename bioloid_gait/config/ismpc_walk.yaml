@@ -1,7 +1,7 @@
 # `make demo-ismpc`: the Bioloid walks the 1 m course on IS-MPC through the node graph, everything recorded.
 # ismpc_planner (the CoM against the footsteps) -> ismpc_walker (foot targets in the hip frames) -> leg_ik (the
 # paper's 64 KB table) -> sim_bridge, lock-stepped at the planner's 80 Hz, so the run is the same on any machine.
-# The walk is the planner's default plan (40 steps of 4 cm: 1.6 m, past the line): /cmd_vel steers it instead (docs/bioloid_gait.md).
+# The walk is the planner's default plan (40 steps of 4.5 cm: 1.8 m, past the line): /cmd_vel steers it instead (docs/bioloid_gait.md).
 grace_s: 5
 nodes:
   - package: biped_sim_bridge
@@ -11,7 +11,7 @@ nodes:
   - package: agh_biped_control
     executable: ismpc_planner
     parameters: [package://bioloid_gait/config/ismpc_bioloid.yaml]
-    overrides: {plan_source: default, n_steps: 40, stride: 0.04, t_start: 1.1}
+    overrides: {plan_source: default, n_steps: 40, stride: 0.045, t_start: 1.1}
   - package: bioloid_gait
     executable: ismpc_walker
     parameters: [package://bioloid_gait/config/ismpc_bioloid.yaml]

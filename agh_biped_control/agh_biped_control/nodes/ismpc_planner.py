@@ -78,8 +78,9 @@ class IsmpcPlannerConfig:
     t_ss: float = param(0.3, "Single-support duration, s", 0.05, 4.0, read_only=True)
     t_start: float = param(1.0, "Initial double support of a walk, s", 0.1, 10.0, read_only=True)
     foot_size: float = param(0.1, "Side of the square ZMP box, m", 0.005, 0.5, read_only=True)
-    max_step_length: float = param(0.1, "/cmd_vel: largest forward or backward motion per step, m", 0.0, 1.0,
+    max_step_length: float = param(0.1, "/cmd_vel: largest forward motion per step, m", 0.0, 1.0,
                                    read_only=True)
+    max_step_back: float = param(0.1, "/cmd_vel: largest backward motion per step, m", 0.0, 1.0, read_only=True)
     max_step_lateral: float = param(0.05, "/cmd_vel: largest sideways motion per step, m", 0.0, 0.5, read_only=True)
     max_turn: float = param(0.3, "/cmd_vel: largest heading change per step, rad", 0.0, 1.5, read_only=True)
     cmd_vel_timeout: float = param(0.0, "Silence on /cmd_vel after which the walk stops, s (0: keep walking)",
@@ -106,7 +107,8 @@ class IsmpcPlannerConfig:
     def limits(self) -> StepLimits:
         """The step timing and limits."""
         return StepLimits(step_time=self.step_time, t_ss=self.t_ss, t_start=self.t_start, width=self.width,
-                          max_length=self.max_step_length, max_lateral=self.max_step_lateral,
+                          max_length=self.max_step_length, max_back=self.max_step_back,
+                          max_lateral=self.max_step_lateral,
                           max_turn=self.max_turn, foot_size=self.foot_size)
 
 

@@ -32,8 +32,9 @@ __all__ = ["StepLimits", "clip_command", "replan", "standing_plan"]
 class StepLimits:
     """Step timing (s) and the largest step (m, rad) a robot takes.
 
-    ``max_length``: forward or backward motion of the body per step; ``max_lateral``: sideways per step;
-    ``max_turn``: heading change per step; ``width``: lateral distance between the soles' centres.
+    ``max_length``: forward motion of the body per step; ``max_back``: backward (``None``: ``max_length``);
+    ``max_lateral``: sideways per step; ``max_turn``: heading change per step; ``width``: lateral distance
+    between the soles' centres.
     """
 
     step_time: float = 0.5
@@ -44,13 +45,15 @@ class StepLimits:
     max_lateral: float = 0.05
     max_turn: float = 0.3
     foot_size: float = 0.1
+    max_back: float | None = None
 
 
 def clip_command(vx: float, vy: float, wz: float, lim: StepLimits) -> tuple[tuple[float, float, float], bool]:
     """Per-step ``(stride, lateral, turn)`` for the command (m/s, m/s, rad/s), and whether any was clipped."""
     want = (vx * lim.step_time, vy * lim.step_time, wz * lim.step_time)
-    caps = (lim.max_length, lim.max_lateral, lim.max_turn)
-    got = tuple(min(max(v, -c), c) for v, c in zip(want, caps, strict=True))
+    back = lim.max_length if lim.max_back is None else lim.max_back
+    lows, highs = (-back, -lim.max_lateral, -lim.max_turn), (lim.max_length, lim.max_lateral, lim.max_turn)
+    got = tuple(min(max(v, lo), hi) for v, lo, hi in zip(want, lows, highs, strict=True))
     return got, any(abs(a - b) > 1e-12 for a, b in zip(want, got, strict=True))
 
 

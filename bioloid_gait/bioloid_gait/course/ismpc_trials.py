@@ -19,7 +19,7 @@ import yaml
 from agh_biped_control.planning.stepping import SteppingPlanner
 from agh_biped_control.planning.velocity_steps import StepLimits
 from bioloid_gait.course.judge import CourseJudge, TrialResult
-from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan
+from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan, com_ahead
 from bioloid_gait.gait.sinusoid import GaitGenerator
 from bioloid_gait.kinematics.lut_ik import LegIK, synchronized_speeds
 from biped_msgs_py.convert import JointVector
@@ -142,6 +142,7 @@ class IsmpcWalk:
             s = w.state()
             course.start(w.time, float(s.base_position[0]), float(s.base_position[1]))
         cycle, result, pending = 0, None, list(commands)
+        lead = float(self.wp.get("lead_time", 0.0))
         while result is None:
             t = cycle * dt
             while w.time - t0 < t - 1e-9:  # the first physics step at or after the cycle's time, as lock-step stops
@@ -151,9 +152,11 @@ class IsmpcWalk:
                 planner.command(*pending.pop(0)[1], t)
             if teleop is not None and (cmd := teleop(t, float(w.state().rpy[2]))) is not None:
                 planner.command(*cmd, t)
-            planner.step(t, self.measured_com() if self.adapt else None)
+            rep = planner.step(t, self.measured_com() if self.adapt else None)
             sp = StepPlan(plan.positions, plan.yaws, plan.times, plan.t_ss, bool(plan.first_left))
-            feet = gait.step(sp, t + dt, planner.state[:, 0])
+            pred = rep.result.states[:, :, 0]  # the CoM (x, y) at t + j dt, as /com_plan carries it
+            com = com_ahead(pred, dt, lead) if np.all(np.isfinite(pred)) else planner.state[:, 0]
+            feet = gait.step(sp, t + dt, com)
             q, _ = self.ik.solve_legs(feet, last)
             w.apply_command(JointVector(BIOLOID.joint_names, position=q,
                                         velocity=synchronized_speeds(last, q, dt, BIOLOID.velocity_limit[0],
@@ -183,5 +186,6 @@ class IsmpcWalk:
 def limits_from(p: dict) -> StepLimits:
     """The planner parameters' step limits."""
     return StepLimits(step_time=p["step_time"], t_ss=p["t_ss"], t_start=p["t_start"], width=p["width"],
-                      max_length=p["max_step_length"], max_lateral=p["max_step_lateral"], max_turn=p["max_turn"],
+                      max_length=p["max_step_length"], max_back=p.get("max_step_back"),
+                      max_lateral=p["max_step_lateral"], max_turn=p["max_turn"],
                       foot_size=p["foot_size"])

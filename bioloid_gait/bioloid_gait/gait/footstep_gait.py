@@ -29,13 +29,27 @@ import numpy as np
 
 from bioloid_gait.gait.sinusoid import FootTarget
 
-__all__ = ["FootstepGait", "StepPlan", "smoothstep5"]
+__all__ = ["FootstepGait", "StepPlan", "com_ahead", "smoothstep5"]
 
 
 def smoothstep5(s: float) -> float:
     """Minimum-jerk blend of ``s`` in [0, 1] (clipped): zero speed and acceleration at both ends."""
     s = min(max(s, 0.0), 1.0)
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def com_ahead(predicted: np.ndarray, dt: float, lead: float) -> np.ndarray:
+    """The CoM a plan predicts ``lead`` s after its second sample (linear between samples; the last one held).
+
+    ``predicted`` (n, 2): the CoM (x, y) at ``t + j dt``; sample 1 is the instant the command is for. A lead
+    makes the hips go where the plan will be a little later: the servos follow their goals with a lag, and a
+    body placed on the plan's present CoM trails it.
+    """
+    predicted = np.asarray(predicted, dtype=float).reshape(-1, 2)
+    k = min(1.0 + max(lead, 0.0) / dt, len(predicted) - 1.0)
+    i = min(int(k), len(predicted) - 2)
+    u = k - i
+    return (1.0 - u) * predicted[i] + u * predicted[i + 1]
 
 
 def _wrap(a: float) -> float:

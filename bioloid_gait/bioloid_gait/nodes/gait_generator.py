@@ -23,7 +23,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import SetBool, Trigger
 
 from bioloid_gait.gait.sinusoid import PARAM_BOX, GaitGenerator, GaitOutput, GaitParams
-from bioloid_gait.nodes.foot_targets import foot_targets_message
+from bioloid_gait.messages import foot_targets_message
 from biped_msgs_py import topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import BIOLOID

@@ -5,7 +5,8 @@ Takes ``/footstep_plan`` (nav_msgs/Path, latched: ``ismpc_planner``'s plan, the 
 CoM predicted over the horizon, pose j at ``header.stamp + j dt``). For each ``/com_plan`` it publishes
 ``/foot_targets`` (PoseArray in the hip frames, the layout ``gait_generator`` uses, so ``leg_ik`` and the drivers
 stay as they are) stamped with the plan's instant: the feet for the CoM one planner step on (pose 1), the
-command that instant's state asks for (:class:`~bioloid_gait.gait.footstep_gait.FootstepGait`). A footstep plan
+command that instant's state asks for (:class:`~bioloid_gait.gait.footstep_gait.FootstepGait`), the hips on
+the CoM the plan predicts ``lead_time`` later (:func:`~bioloid_gait.gait.footstep_gait.com_ahead`). A footstep plan
 applies to the ``/com_plan`` stamped after its own ``header.stamp`` (the planner's cycle that made it): the two
 arrive on different topics in no set order, and this way every run pairs them the same (a replan keeps the
 footsteps under way, so the cycle in between is walked on the previous plan alike). Until a plan applies the
@@ -27,9 +28,9 @@ from nav_msgs.msg import Path
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan
+from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan, com_ahead
 from bioloid_gait.gait.sinusoid import GaitGenerator
-from bioloid_gait.nodes.foot_targets import foot_targets_message
+from bioloid_gait.messages import foot_targets_message
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import BIOLOID
@@ -45,14 +46,16 @@ class IsmpcWalkerConfig:
     step_height: float = param(0.03, "Lift of a swing foot, m", 0.0, 0.06, read_only=True)
     roll_compensation: float = param(0.03, "Hip roll added outward to the stance leg in single support, rad",
                                      0.0, 0.2, read_only=True)
-    com_offset_x: float = param(-0.01, "Where the hips are placed: the CoM reference less this, x (the URDF's CoM "
-                                       "offset, less any lead the robot needs), m", -0.05, 0.05, read_only=True)
+    com_offset_x: float = param(0.002, "The CoM in base_link relative to the hips' midpoint, x, m", -0.05, 0.05,
+                                read_only=True)
     com_offset_y: float = param(0.0, "The CoM in base_link relative to the hips' midpoint, y, m", -0.05, 0.05,
                                 read_only=True)
     lift_margin: float = param(0.1, "Fraction of a single support at each end when the swing foot only lifts",
                                0.0, 0.45, read_only=True)
     stance_time: float = param(0.5, "Time to move from the start pose to the plan's feet, s", 0.05, 10.0,
                                read_only=True)
+    lead_time: float = param(0.1, "The hips follow the CoM the plan predicts this much later (the servos lag their "
+                                  "goals), s", 0.0, 0.5, read_only=True)
     t_ss: float = param(0.25, "Single-support time of the planner's steps (its t_ss: the plan does not carry it), s",
                         0.05, 4.0, read_only=True)
 
@@ -112,14 +115,16 @@ class IsmpcWalkerNode(Node):
             self._publish(self.core.start, msg.header.stamp)  # hold the start pose: no plan applies yet
             return
         poses = msg.poses
-        vals = [v for ps in poses[:2] for v in (ps.pose.position.x, ps.pose.position.y)]
-        if len(poses) < 2 or not all(map(math.isfinite, vals)):
+        pred = np.array([(ps.pose.position.x, ps.pose.position.y) for ps in poses], dtype=float).reshape(-1, 2)
+        if len(poses) < 2 or not np.all(np.isfinite(pred)):
             self.counts["refused_com_plans"] += 1
             self.get_logger().error("refused /com_plan: need 2 finite poses", throttle_duration_sec=1.0)
             return
         self.counts["com_plans"] += 1
         t = from_time(poses[1].header.stamp)
-        self._publish(self.core.step(self.plan, t, np.array(vals[2:4])), msg.header.stamp)
+        dt = (to_ns(poses[1].header.stamp) - to_ns(poses[0].header.stamp)) * 1e-9
+        com = com_ahead(pred, dt, self.params.config.lead_time) if dt > 0.0 else pred[1]
+        self._publish(self.core.step(self.plan, t, com), msg.header.stamp)
 
     def _publish(self, feet, stamp) -> None:
         self.pub.publish(foot_targets_message(feet, stamp))

@@ -63,3 +63,12 @@ def test_a_leftward_command_swings_the_left_foot_first():
     plan = replan(stand(), 0.0, (0.0, 0.02, 0.0), LIM, steps_ahead=4)
     assert plan.first_left
     assert replan(stand(), 0.0, (0.0, -0.02, 0.0), LIM, steps_ahead=4).first_left is False
+
+
+def test_backward_steps_are_clipped_to_their_own_limit():
+    from dataclasses import replace
+    lim = replace(LIM, max_back=0.0)
+    (stride, _, _), clipped = clip_command(-0.05, 0.0, 0.0, lim)
+    assert stride == 0.0 and clipped
+    assert clip_command(0.2, 0.0, 0.0, lim)[0][0] == 0.04  # forward keeps max_length
+    assert clip_command(-0.2, 0.0, 0.0, LIM)[0][0] == -0.04  # by default backward = forward limit

@@ -87,3 +87,11 @@ def test_the_first_targets_start_from_the_start_pose_and_blend_in():
     assert done.position == pytest.approx((-0.01, 0.0, -0.125), abs=1e-9)
     g.reset()
     assert g.step(PLAN, 0.9, np.zeros(2))[0].position == pytest.approx(start.position)
+
+
+def test_com_ahead_reads_the_plan_later_by_the_lead():
+    from bioloid_gait.gait.footstep_gait import com_ahead
+    pred = np.array([[0.0, 0.0], [0.01, 0.0], [0.02, 0.01], [0.03, 0.02]])  # every 0.0125 s
+    assert np.allclose(com_ahead(pred, 0.0125, 0.0), [0.01, 0.0])  # no lead: sample 1, the command's instant
+    assert np.allclose(com_ahead(pred, 0.0125, 0.00625), [0.015, 0.005])  # half a sample on
+    assert np.allclose(com_ahead(pred, 0.0125, 1.0), [0.03, 0.02])  # past the horizon: the last sample

@@ -50,7 +50,7 @@ def test_walker_turns_the_plan_into_foot_targets_stamped_with_the_plans_instant(
     last = feet[-1]
     assert to_ns(last.header.stamp) == to_ns(to_time(2.0 + 0.0125 * 9))  # the plan's instant, for lock-step
     for pose in last.poses:  # ankles 1 cm behind the soles' centres; hips where the CoM is, less com_offset_x
-        assert abs(pose.position.x - (-0.01 - 0.01)) < 1e-6  # the default com_offset_x: -0.01
+        assert abs(pose.position.x - (-0.01 + 0.002)) < 1e-6  # the default com_offset_x: 0.002
         assert abs(pose.position.y) < 1e-6 and abs(pose.position.z + 0.125) < 1e-6
 
     bad = path([(0.0, 0.042), (math.nan, -0.042), (0.0, 0.042)], [0.0, 1.0, 2.0], stamp=2.5)

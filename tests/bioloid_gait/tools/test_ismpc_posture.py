@@ -11,9 +11,7 @@ def test_the_parameter_file_carries_the_urdfs_com_at_the_walking_posture():
     assert planner["h_com"] == pytest.approx(got["h_com"], abs=2e-3)
     for axis in "xyz":
         assert planner[f"com_offset_{axis}"] == pytest.approx(got[f"com_offset_{axis}"], abs=2e-3)
-    # the walker leads the hips by 12 mm more than the URDF's offset (found in simulation, see the file's comment)
-    assert walker["com_offset_x"] == pytest.approx(planner["com_offset_x"] - 0.012)
-    assert walker["com_offset_y"] == planner["com_offset_y"]
+    assert walker["com_offset_x"] == planner["com_offset_x"] and walker["com_offset_y"] == planner["com_offset_y"]
     # a lower stance lowers the CoM by the same amount, to within the legs' share of the mass
     lower = walking_posture_com(params["ismpc_walker"]["hip_height"] - 0.01)
     assert 0.004 < got["h_com"] - lower["h_com"] < 0.011

@@ -1,4 +1,5 @@
-"""``/foot_targets`` messages: both feet's targets as the PoseArray ``gait_generator`` and ``ismpc_walker`` publish.
+"""The Bioloid's messages: ``/foot_targets``, both feet's targets, as ``gait_generator`` and ``ismpc_walker``
+publish them.
 
 Pose 0 is the left ankle in the left hip frame, pose 1 the right ankle in the right hip frame (m); the
 orientation is ``Rz(hip yaw) Ry(foot pitch)``; ``header.frame_id`` is ``hips``. ``leg_ik`` reads them.
