@@ -1,5 +1,4 @@
-"""The Bioloid's messages: ``/foot_targets``, both feet's targets, as ``gait_generator`` and ``ismpc_walker``
-publish them.
+"""The Bioloid's messages: ``/foot_targets``, as ``gait_generator`` and ``ismpc_walker`` publish them.
 
 Pose 0 is the left ankle in the left hip frame, pose 1 the right ankle in the right hip frame (m); the
 orientation is ``Rz(hip yaw) Ry(foot pitch)``; ``header.frame_id`` is ``hips``. ``leg_ik`` reads them.
