@@ -154,17 +154,16 @@ def sinusoid_pushes(seed: int, params: GaitParams, iters: int) -> dict:
 def turn_test(seed: int) -> tuple[float, dict]:
     """90 deg on the spot from /cmd_vel (angular.z only), steered by the odometry's heading.
 
-    As a user would: turn at 80 % of the planner's largest rate until the heading reaches 90 deg, then zero (the
-    committed steps finish the turn).
+    As a user's heading controller would: angular.z = 90 deg less the heading (1/s), at most 80 % of the
+    planner's largest turn rate, zero once within 3 deg; the committed steps finish the turn.
     """
     walk = IsmpcWalk(seed=seed, adapt=False)
     try:
         wz = walk.limits.max_turn / walk.limits.step_time * 0.8
-        state = {"stopped": False}
 
         def teleop(t: float, yaw: float):
-            state["stopped"] = state["stopped"] or yaw >= math.pi / 2
-            return (0.0, 0.0, wz) if t >= 0.5 and not state["stopped"] else (0.0, 0.0, 0.0)
+            err = math.pi / 2 - yaw
+            return (0.0, 0.0, min(max(err, 0.0), wz)) if t >= 0.5 and err > math.radians(3.0) else (0.0, 0.0, 0.0)
         r = walk.run_commands([], until=12.0, teleop=teleop)
         return math.degrees(abs(r["yaw"] - math.pi / 2)), r
     finally:

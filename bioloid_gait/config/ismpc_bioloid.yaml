@@ -23,7 +23,8 @@ ismpc_planner:
     com_offset_x: 0.002      # the CoM in base_link (the walker places the hips by it; the closed loop reads it)
     com_offset_y: 0.0
     com_offset_z: -0.067
-    adapt_threshold: 0.06      # above the walk's own capture-point error (4.9 cm at most in a 10 s walk)
+    adapt_threshold_x: 0.08  # above the walk's own capture-point error against the plan (6.6 cm at most forward,
+    adapt_threshold_y: 0.04  # 2.9 cm sideways, in 8 s walks): a step moves only after a push
 ismpc_walker:
   ros__parameters:
     hip_height: 0.155

@@ -13,7 +13,8 @@ malformed plan or command is refused whole and logged. The plan in use is publis
 (same layout, latched) whenever it changes. Every ``dt`` (node clock; on sim time, at the first ``/clock`` at
 or after each multiple of ``dt``) it solves the QP, in its own callback group, from its internal LIP state.
 With ``closed_loop`` it replans every cycle from the CoM measured on ``/odom`` and ``/imu``; with
-``adapt_steps`` it moves the next footsteps when the measured capture point leaves the support foot's box
+``adapt_steps`` it moves the next footsteps when the measured capture point leaves the plan's by more than
+``adapt_threshold_x/y``
 (:mod:`agh_biped_control.planning.stepping`). The measured CoM is ``com_offset`` (in ``base_link``) carried by
 the odometry's pose, its velocity the twist (``base_link``, REP-105) plus ``/imu``'s angular velocity crossed
 with the offset; odometry older than ``odom_timeout`` is not used. ``~/reset`` (Trigger) starts again from the
@@ -88,8 +89,10 @@ class IsmpcPlannerConfig:
     closed_loop: bool = param(False, "Replan every cycle from the CoM measured on /odom and /imu", read_only=True)
     adapt_steps: bool = param(False, "Move the next footsteps when the measured capture point demands it",
                               read_only=True)
-    adapt_threshold: float = param(0.05, "Step adaptation: capture-point error that moves the footsteps, m",
-                                   0.001, 1.0, read_only=True)
+    adapt_threshold_x: float = param(0.05, "Step adaptation: forward capture-point error that moves the footsteps, m",
+                                     0.001, 1.0, read_only=True)
+    adapt_threshold_y: float = param(0.05, "Step adaptation: sideways capture-point error that moves the footsteps, m",
+                                     0.001, 1.0, read_only=True)
     reach_length: float = param(0.2, "Step adaptation: largest landing offset from the support foot, forward, m",
                                 0.0, 1.0, read_only=True)
     reach_width: float = param(0.3, "Step adaptation: largest landing offset from the support foot, sideways, m",
@@ -132,7 +135,8 @@ class IsmpcPlanner(Node):
         p = self.cfg
         self.core = SteppingPlanner(limits=p.limits(), dt=p.dt, horizon=p.horizon, h_com=p.h_com, tail=p.tail,
                                     zmp_weight=p.zmp_weight, adapt=p.adapt_steps, reach_length=p.reach_length,
-                                    reach_width=p.reach_width, adapt_threshold=p.adapt_threshold)
+                                    reach_width=p.reach_width,
+                                    adapt_threshold=(p.adapt_threshold_x, p.adapt_threshold_y))
         self.lock = threading.Lock()
         self.pending: FootstepPlan | None = None
         self.pending_cmd: tuple[float, float, float] | None = None

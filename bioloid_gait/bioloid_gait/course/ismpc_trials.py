@@ -83,7 +83,8 @@ class IsmpcWalk:
         p = self.pp
         return SteppingPlanner(limits=self.limits, dt=p["dt"], horizon=p["horizon"], h_com=p["h_com"],
                                zmp_weight=p["zmp_weight"], adapt=self.adapt, reach_length=p["reach_length"],
-                               reach_width=p["reach_width"], adapt_threshold=p["adapt_threshold"])
+                               reach_width=p["reach_width"],
+                               adapt_threshold=(p["adapt_threshold_x"], p["adapt_threshold_y"]))
 
     def _gait(self) -> FootstepGait:
         w = self.wp
