@@ -4,7 +4,8 @@ The robot's numbers are parameters (CoM height, foot size, step timing, step lim
 from (``plan_source``): ``default`` walks the default plan (``n_steps``, ``stride``, ``width``, ``step_time``,
 ``t_ss``, ``t_start``) from its first cycle; ``cmd_vel`` stands with the feet ``width`` apart at the origin
 until ``/cmd_vel`` (geometry_msgs/Twist: linear.x, linear.y, angular.z) asks for a walk, whose steps are
-clipped to ``max_step_length``, ``max_step_lateral`` and ``max_turn`` and replanned as the command changes
+clipped to ``max_step_length`` (``max_step_back`` backward), ``max_step_lateral`` and ``max_turn`` (logged and
+counted) and replanned as the command changes
 (:mod:`agh_biped_control.planning.velocity_steps`); a zero command, or silence for ``cmd_vel_timeout``, stops
 with the feet together and the CoM at rest. In either mode a plan on ``/footsteps`` (nav_msgs/Path: pose i =
 footstep i, its orientation the heading, header.stamp = the time its single support starts; see
@@ -14,11 +15,10 @@ malformed plan or command is refused whole and logged. The plan in use is publis
 or after each multiple of ``dt``) it solves the QP, in its own callback group, from its internal LIP state.
 With ``closed_loop`` it replans every cycle from the CoM measured on ``/odom`` and ``/imu``; with
 ``adapt_steps`` it moves the next footsteps when the measured capture point leaves the plan's by more than
-``adapt_threshold_x/y``
-(:mod:`agh_biped_control.planning.stepping`). The measured CoM is ``com_offset`` (in ``base_link``) carried by
-the odometry's pose, its velocity the twist (``base_link``, REP-105) plus ``/imu``'s angular velocity crossed
-with the offset; odometry older than ``odom_timeout`` is not used. ``~/reset`` (Trigger) starts again from the
-plan source at the next cycle (the command forgotten). Publishes ``/com_reference`` and
+``adapt_threshold_x/y`` (:mod:`agh_biped_control.planning.stepping`). The measured CoM is ``com_offset`` (in
+``base_link``) carried by the odometry's pose, its velocity the twist (``base_link``, REP-105) plus ``/imu``'s
+angular velocity crossed with the offset; odometry older than ``odom_timeout`` is not used. ``~/reset`` (Trigger)
+starts again from the plan source at the next cycle (the command forgotten). Publishes ``/com_reference`` and
 ``/zmp_reference`` (geometry_msgs/PointStamped, ``odom``; the CoM at ``h_com``), the predicted
 ``/com_plan`` and ``/zmp_plan`` (nav_msgs/Path) and, at 1 Hz, ``/diagnostics`` (solve times,
 failures, refused plans). A failed solve is counted and reported; the shifted previous plan is used. When

@@ -75,8 +75,21 @@ class FakeTrials:
             self.gait.declare_parameter(name, float(lo))
         self.referee = self.ros.add(Node("course_referee", context=self.ros.context))
         self.referee.create_service(Trigger, "~/start_trial", self._start)
+        # a new service answers through a writer that must first match the client's response reader: wait until
+        # both services' nodes know the optimizer's clients, or the first answer can be lost (the client then
+        # waits for it until its trial timeout; seen in CI twice)
+        self.ros.wait_for(lambda: self.referee.count_clients("/course_referee/start_trial") > 0
+                          and self.gait.count_clients("/gait_generator/set_parameters") > 0,
+                          what="the optimizer's clients discovered by the services")
+
+    def _client_known(self) -> bool:
+        return self.referee.count_clients("/course_referee/start_trial") > 0
 
     def _start(self, _req, resp):
+        import time
+        deadline = time.monotonic() + 2.0  # the request can come before this side has discovered the client
+        while not self._client_known() and time.monotonic() < deadline:
+            time.sleep(0.01)
         self.started.append(self.next_trial)
         resp.success, resp.message = True, f"starting trial {self.next_trial}"
         self.next_trial += 1
