@@ -46,7 +46,7 @@ from std_srvs.srv import Trigger
 
 from agh_biped_control.planning.footsteps import FootstepPlan, default_plan
 from agh_biped_control.planning.ismpc import TAILS
-from agh_biped_control.planning.stepping import SteppingPlanner
+from agh_biped_control.planning.stepping import SteppingPlanner, com_from_base
 from agh_biped_control.planning.velocity_steps import StepLimits
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
@@ -231,7 +231,7 @@ class IsmpcPlanner(Node):
         v = np.array([msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.linear.z])
         with self.lock:
             w = self.angular.copy()
-        pos, vel = (base + rot @ r)[:2], (rot @ (v + np.cross(w, r)))[:2]  # twist in base_link (REP-105)
+        pos, vel = com_from_base(base, rot, v, w, r)
         if np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)):
             with self.lock:
                 self.odom = (self._now(), pos, vel)

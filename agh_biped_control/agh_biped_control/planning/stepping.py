@@ -32,7 +32,21 @@ from agh_biped_control.planning.ismpc import ISMPC
 from agh_biped_control.planning.qp_mpc import MpcResult
 from agh_biped_control.planning.velocity_steps import StepLimits, clip_command, replan, standing_plan
 
-__all__ = ["SteppingPlanner", "StepReport"]
+__all__ = ["SteppingPlanner", "StepReport", "com_from_base"]
+
+
+def com_from_base(position: np.ndarray, rotation: np.ndarray, linear: np.ndarray, angular: np.ndarray,
+                  offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The CoM (x, y) and its velocity in ``odom`` from the base's pose and twist (the estimate from /odom, /imu).
+
+    ``position`` (m) and ``rotation`` (3x3) of ``base_link`` in ``odom``; ``linear`` (m/s) and ``angular``
+    (rad/s) velocity in ``base_link`` (REP-105); ``offset`` the CoM in ``base_link`` (m):
+    ``c = p + R r``, ``cd = R (v + w x r)``.
+    """
+    r = np.asarray(offset, dtype=float)
+    pos = np.asarray(position, dtype=float) + rotation @ r
+    vel = rotation @ (np.asarray(linear, dtype=float) + np.cross(angular, r))
+    return pos[:2], vel[:2]
 
 
 @dataclass

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
-from agh_biped_control.planning.stepping import SteppingPlanner
+from agh_biped_control.planning.stepping import SteppingPlanner, com_from_base
 from agh_biped_control.planning.velocity_steps import StepLimits
 from bioloid_gait.course.judge import CourseJudge, TrialResult
 from bioloid_gait.gait.footstep_gait import FootstepGait, StepPlan, com_ahead
@@ -104,9 +104,7 @@ class IsmpcWalk:
         p = self.pp
         r = np.array([p["com_offset_x"], p["com_offset_y"], p["com_offset_z"]])
         rot = np.array(self.world.pb.getMatrixFromQuaternion(s.base_orientation.tolist())).reshape(3, 3)
-        pos = s.base_position + rot @ r
-        vel = rot @ (s.base_linear_velocity + np.cross(s.base_angular_velocity, r))
-        return pos[:2], vel[:2]
+        return com_from_base(s.base_position, rot, s.base_linear_velocity, s.base_angular_velocity, r)
 
     def run(self, *, command: tuple[float, float, float] = (0.0, 0.0, 0.0), command_at: float = 0.5,
             push: Push | None = None, until: float = 60.0, course: CourseJudge | None = None,
