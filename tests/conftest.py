@@ -57,14 +57,35 @@ class RosHarness:
         rclpy.init(context=self.context, domain_id=domain)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes: list[Node] = []
+        self.error: Exception | None = None
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: BLE001 - the context is shut down under it at the end
-            pass
+        """Spin until the context is shut down.
+
+        A test destroys entities from its own thread. One destroyed while the executor is building its wait set
+        raises ``InvalidHandle`` there (reproduced: a subscription made and destroyed every 5 ms killed
+        ``executor.spin()`` within seconds); that wait is given up and the next one no longer holds it. The
+        thread used to end on it silently, and every later service call of the test timed out. Any other
+        error is kept in :attr:`error` and fails the test's next wait or call.
+        """
+        from rclpy._rclpy_pybind11 import InvalidHandle
+
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except InvalidHandle:
+                continue
+            except Exception as exc:  # noqa: BLE001 - kept for the test; the context is shut down at the end
+                if not self.context.ok():
+                    return
+                self.error = exc
+                return
+
+    def _check(self) -> None:
+        if self.error is not None:
+            pytest.fail(f"the harness' executor stopped: {self.error!r}")
 
     def add(self, node: Node) -> Node:
         """Spin ``node`` (created with ``context=harness.context``)."""
@@ -76,13 +97,13 @@ class RosHarness:
         """A plain node for publishing, subscribing and calling services."""
         return self.add(Node(name, context=self.context))
 
-    @staticmethod
-    def wait_for(predicate: Callable[[], bool], timeout: float = 15.0, what: str = "condition") -> None:
+    def wait_for(self, predicate: Callable[[], bool], timeout: float = 15.0, what: str = "condition") -> None:
         """Wait until ``predicate()`` is true; fail the test after ``timeout`` s."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if predicate():
                 return
+            self._check()
             time.sleep(0.01)
         pytest.fail(f"timed out after {timeout} s waiting for {what}")
 
@@ -101,6 +122,7 @@ class RosHarness:
             wait = timeout if resend_s is None else min(resend_s, max(0.0, deadline - time.monotonic()))
             end = time.monotonic() + wait
             while not future.done() and time.monotonic() < end:
+                self._check()
                 time.sleep(0.01)
             if future.done():
                 return future.result()

@@ -2,7 +2,6 @@ import math
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from geometry_msgs.msg import Twist
@@ -39,10 +38,10 @@ def test_cmd_vel_steers_the_bioloid_on_ismpc_through_the_graph(ros, ros_env):
             return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         ros.wait_for(lambda: cmd.publish(turn) or yaw() > 0.4, timeout=60.0, what="turning left on /cmd_vel")
         x = odom[-1].pose.pose.position.x
-        t0 = time.monotonic()  # silence: the planner stops within its 1 s timeout and a step or two
-        ros.wait_for(lambda: time.monotonic() - t0 > 4.0, timeout=10.0, what="4 s of silence")
+        t0 = odom[-1].header.stamp.sec  # silence: the planner stops within its 1 s timeout and a step or two
+        ros.wait_for(lambda: odom[-1].header.stamp.sec >= t0 + 4, timeout=30.0, what="4 s of silence")
         settled = odom[-1].pose.pose.position.x, yaw()
-        ros.wait_for(lambda: time.monotonic() - t0 > 6.0, timeout=10.0, what="2 s more")
+        ros.wait_for(lambda: odom[-1].header.stamp.sec >= t0 + 6, timeout=30.0, what="2 s more")
         assert abs(odom[-1].pose.pose.position.x - settled[0]) < 0.01 and abs(yaw() - settled[1]) < 0.05
         assert odom[-1].pose.pose.position.z > 0.2 and x > 0.15  # standing, not fallen
     finally:
