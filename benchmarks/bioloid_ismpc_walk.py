@@ -142,7 +142,7 @@ def sinusoid_pushes(seed: int, params: GaitParams, iters: int) -> dict:
     runner = TrialRunner(seed=seed, time_limit=SINE_PUSH_T + 3.0, length=50.0, lane_width=50.0)
 
     def make(force: np.ndarray) -> bool:
-        res = runner.run(params, push=(np.array([force[0], force[1], 0.0]), SINE_PUSH_T, PUSH_S))
+        res = runner.run(params, push=(np.array([force[0], force[1], 0.0]), SINE_PUSH_T, PUSH_S), seed=seed)
         return not res.fell
     try:
         return {"lateral": bisect(make, np.array([0.0, 1.0]), 1.5, iters),

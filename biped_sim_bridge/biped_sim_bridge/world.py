@@ -130,14 +130,22 @@ class BipedWorld:
         self.reset()
 
     # --- set-up -------------------------------------------------------------------------------
-    def reset(self, *, start_pose: Mapping[str, float] | None = None, pose_noise: float = 0.0) -> None:
+    def reset(self, *, start_pose: Mapping[str, float] | None = None, pose_noise: float = 0.0,
+              seed: int | None = None) -> None:
         """Put the robot back in its (seeded, slightly perturbed) start pose, held until a command.
 
         ``start_pose`` (joint angles in rad by name, every joint) replaces the robot's own start pose, perturbed
         by ``pose_noise`` rad (standard deviation); its draws come after the default ones, so the generator's
         sequence is the same whichever pose is asked for. The feet end up 1 mm above the ground.
+
+        Each reset draws the next perturbation (start pose, friction, actuator spread) from the world's
+        generator, so the k-th trial on a world differs from the first. ``seed`` restarts the generator first:
+        the robot starts exactly as on a new world with that seed, whatever ran before (trials that must be
+        compared, such as a bisection over push sizes, each start the same).
         """
         pb = self.pb
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
         self._forget_contacts()
         start = self.spec.start_vector()
         q0 = np.clip(start + self.rng.normal(0.0, 0.005, start.size), self.spec.lower, self.spec.upper)

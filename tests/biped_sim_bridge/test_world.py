@@ -69,6 +69,24 @@ def test_servo_strength_is_drawn_afresh_at_every_reset():
     assert np.std(means) == pytest.approx(1.5 * 0.05 / np.sqrt(12), rel=0.5)
 
 
+@pytest.mark.parametrize("robot", ["bioloid", "agh"])
+def test_a_reset_with_a_seed_starts_as_a_new_world_with_that_seed_whatever_ran_before(robot):
+    def walk(w) -> np.ndarray:
+        w.apply_command(_bend(robot))
+        w.step(200)
+        return np.r_[w.state().position, w.state().base_position]
+    with BipedWorld(robot=robot, seed=4) as fresh:
+        first = walk(fresh)
+    with BipedWorld(robot=robot, seed=4) as w:
+        walk(w)
+        w.reset()
+        second = walk(w)  # the next perturbation: another start
+        w.reset(seed=4)
+        again = walk(w)
+    assert not np.array_equal(second, first)
+    np.testing.assert_array_equal(again, first)
+
+
 def test_standing_robot_feels_its_weight(world):
     world.apply_command(JointVector(world.spec.joint_names, position=world.spec.start_vector()))
     world.step(int(2 * world.physics_rate))

@@ -61,7 +61,8 @@ class IsmpcWalk:
     Parameters
     ----------
     seed
-        Simulation seed.
+        Simulation seed: every walk starts from it (the same start pose, friction and servo spread), so walks
+        on one instance compare whatever order they run in.
     adapt
         Step adaptation on (the planner's ``adapt_steps``); it needs the measured CoM, taken from the simulation
         as ``/odom`` gives it.
@@ -128,7 +129,7 @@ class IsmpcWalk:
         "base", "yaw", "adaptations", "solve_ms"}``.
         """
         w, dt = self.world, float(self.pp["dt"])
-        w.reset()
+        w.reset(seed=self.seed)  # every walk starts as the seed's first: walks compare, whatever ran before
         planner, gait = self._planner(), self._gait()
         half = self.limits.width / 2
         planner.stand(np.array([0.0, half]), np.array([0.0, -half]), 0.0, 0.0)

@@ -53,15 +53,16 @@ class TrialRunner:
         self.ik_misses = 0
 
     def run(self, params: GaitParams, log: TrialLog | None = None,
-            push: tuple[np.ndarray, float, float] | None = None) -> TrialResult:
+            push: tuple[np.ndarray, float, float] | None = None, seed: int | None = None) -> TrialResult:
         """Reset robot and gait, walk with ``params`` until the trial ends, return the result.
 
         ``push`` = (force N in ``odom``, start s from the trial's start, duration s) on ``base_link``
-        (:meth:`BipedWorld.push`).
+        (:meth:`BipedWorld.push`). Each trial starts from the world's next perturbation (as trials on a robot
+        do); with ``seed`` it starts as a new world with that seed would (:meth:`BipedWorld.reset`).
         """
         w = self.world
         gait = GaitGenerator(params, start_pose=tuple(BIOLOID.start_vector()[:6]))
-        w.reset()
+        w.reset(seed=seed)
         if push is not None:
             w.push(push[0], push[2], w.time + push[1])
         last = BIOLOID.start_vector()

@@ -32,3 +32,14 @@ def test_a_walk_reused_after_a_fall_starts_again_from_its_own_start(walks):
     assert fell["fallen"] and fell["time"] < 5.0  # 3 N s sideways
     again = w.run(command=(0.0, 0.0, 0.0), until=1.5)  # standing: the clock of the walk starts at 0 again
     assert not again["fallen"] and abs(again["time"] - 1.5) < 0.02 and abs(again["base"][0]) < 0.03
+
+
+def test_walks_on_one_instance_compare_whatever_ran_before(walks):
+    # a bisection over push sizes runs dozens of walks on one world: each must start as the seed's first
+    w = walks(seed=2, adapt=True)
+    push = Push((0.0, 3.0, 0.0), 2.0, 0.1)
+    first = w.run(command=(0.114, 0.0, 0.0), push=push, until=3.0)
+    w.run(command=(0.114, 0.0, 0.0), push=Push((5.0, 0.0, 0.0), 1.5, 0.1), until=2.5)
+    again = w.run(command=(0.114, 0.0, 0.0), push=push, until=3.0)
+    assert first["base"] == again["base"] and first["yaw"] == again["yaw"]
+    assert first["adaptations"] == again["adaptations"]

@@ -35,18 +35,15 @@ def test_a_bad_gait_fails_the_trial():
 def test_a_trial_does_not_depend_on_the_trials_before_it():
     """FNAC runs hundreds of trials in one runner: each must see only its own seed (no contacts, no servo
     strengths carried over from earlier trials)."""
-    import numpy as np
-
     runner = TrialRunner(seed=0, time_limit=4.0)
     try:
-        runner.world.rng = np.random.default_rng(123)
-        first = runner.run(hand_tuned())
+        first = runner.run(hand_tuned(), seed=123)
         runner.run(GaitParams(period=0.4))  # a whole other trial
         runner.judge.time_limit = 0.2  # and a few steps on the spot: the feet land where a reset puts them
         runner.run(hand_tuned())
         runner.judge.time_limit = 4.0
-        runner.world.rng = np.random.default_rng(123)
-        again = runner.run(hand_tuned())
+        again = runner.run(hand_tuned(), seed=123)
+        other = runner.run(hand_tuned())  # the next perturbation: a start of its own
     finally:
         runner.close()
-    assert again == first
+    assert again == first and other != first
