@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from builtin_interfaces.msg import Time
 
-__all__ = ["NS_PER_S", "from_time", "to_ns", "to_signed_time", "to_time"]
+__all__ = ["NS_PER_S", "from_ns", "from_time", "to_ns", "to_signed_time", "to_time"]
 
 NS_PER_S = 1_000_000_000
 
@@ -23,8 +23,13 @@ def to_signed_time(seconds: float) -> Time:
     For times in a plan rather than stamps of events: a standing robot's footstep plan ended before the
     simulation's clock started. :func:`from_time` reads them back.
     """
-    ns = round(seconds * 1e9)
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    return from_ns(round(seconds * 1e9))
+
+
+def from_ns(ns: int) -> Time:
+    """A ``builtin_interfaces/Time`` of integer nanoseconds (before zero: ``sec`` < 0, as :func:`to_signed_time`)."""
+    ns = int(ns)
+    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
 
 
 def from_time(stamp: Time) -> float:

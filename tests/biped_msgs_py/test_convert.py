@@ -15,7 +15,7 @@ from biped_msgs_py.convert import (
     to_joint_trajectory,
 )
 from biped_msgs_py.robots import AGH, BIOLOID
-from biped_msgs_py.stamps import from_time, to_time
+from biped_msgs_py.stamps import from_ns, from_time, to_ns, to_signed_time, to_time
 
 
 def _traj(names, positions=(), velocities=(), effort=(), points=1):
@@ -102,3 +102,7 @@ def test_stamps():
     assert (t.sec, t.nanosec) == (12, 1)
     with pytest.raises(ValueError):
         to_time(-1.0)
+    before = from_ns(-1_500_000_000)  # 1.5 s before zero: sec -2, nanosec 0.5e9, as a plan's times may be
+    assert (before.sec, before.nanosec) == (-2, 500_000_000) and to_ns(before) == -1_500_000_000
+    assert to_signed_time(-1.5) == before and from_time(before) == -1.5
+    assert to_ns(from_ns(10_212_500_000)) == 10_212_500_000

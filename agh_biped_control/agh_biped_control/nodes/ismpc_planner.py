@@ -15,11 +15,13 @@ malformed plan or command is refused whole and logged. The plan in use is publis
 or after each multiple of ``dt``) it solves the QP, in its own callback group, from its internal LIP state.
 With ``closed_loop`` it replans every cycle from the CoM measured on ``/odom`` and ``/imu``; with
 ``adapt_steps`` it moves the next footsteps when the measured capture point leaves the plan's by more than
-``adapt_threshold_x/y`` (:mod:`agh_biped_control.planning.stepping`). The measured CoM is ``com_offset`` (in
-``base_link``) carried by the odometry's pose, its velocity the twist (``base_link``, REP-105) plus ``/imu``'s
-angular velocity crossed with the offset; odometry older than ``odom_timeout`` is not used. ``~/reset`` (Trigger)
-starts again from the plan source at the next cycle (the command forgotten). Publishes ``/com_reference`` and
-``/zmp_reference`` (geometry_msgs/PointStamped, ``odom``; the CoM at ``h_com``), the predicted
+``adapt_threshold_x/y`` (:mod:`agh_biped_control.planning.stepping`). The core's time is counted from the first
+cycle since start-up or ``~/reset`` (integer ns to there, stamps the clock's): in float seconds of the clock, a
+walk started 12.5 ms later rounded otherwise and, the walk being chaotic, walked otherwise. The measured CoM is
+``com_offset`` (in ``base_link``) carried by the odometry's pose, its velocity the twist (``base_link``, REP-105)
+plus ``/imu``'s angular velocity crossed with the offset; odometry older than ``odom_timeout`` is not used.
+``~/reset`` (Trigger) starts again from the plan source at the next cycle (the command forgotten). Publishes
+``/com_reference`` and ``/zmp_reference`` (geometry_msgs/PointStamped, ``odom``; the CoM at ``h_com``), the predicted
 ``/com_plan`` and ``/zmp_plan`` (nav_msgs/Path) and, at 1 Hz, ``/diagnostics`` (solve times,
 failures, refused plans). A failed solve is counted and reported; the shifted previous plan is used. When
 solves fail and the model's CoM is more than ``DIVERGED_M`` from the plan's ZMP box (the plan cannot be
@@ -51,7 +53,7 @@ from agh_biped_control.planning.velocity_steps import StepLimits
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.spin import spin_node
-from biped_msgs_py.stamps import from_time, to_signed_time, to_time
+from biped_msgs_py.stamps import from_ns, to_ns
 
 FOOTSTEPS, COM_REF, ZMP_REF = topics.FOOTSTEPS, topics.COM_REFERENCE, topics.ZMP_REFERENCE
 COM_PLAN, ZMP_PLAN, FOOTSTEP_PLAN = topics.COM_PLAN, topics.ZMP_PLAN, topics.FOOTSTEP_PLAN
@@ -138,10 +140,11 @@ class IsmpcPlanner(Node):
                                     reach_width=p.reach_width,
                                     adapt_threshold=(p.adapt_threshold_x, p.adapt_threshold_y))
         self.lock = threading.Lock()
-        self.pending: FootstepPlan | None = None
+        self.pending: tuple[FootstepPlan, np.ndarray] | None = None  # a /footsteps plan and its times in ns
         self.pending_cmd: tuple[float, float, float] | None = None
         self.last_cmd_time: float | None = None
         self.t_plan: int | None = None  # ns
+        self.origin_ns: int | None = None  # the first cycle since start-up or ~/reset: time zero of the core
         self.odom: tuple[float, np.ndarray, np.ndarray] | None = None
         self.angular = np.zeros(3)
         self.published_version = -1
@@ -185,7 +188,7 @@ class IsmpcPlanner(Node):
         # in the QP's callback group: never between a cycle's solve and its publication
         with self.lock:
             self.pending, self.pending_cmd, self.last_cmd_time = None, None, None
-        self.t_plan = None
+        self.t_plan = self.origin_ns = None
         self.core.mpc = None  # the next cycle starts again from the plan source, at rest
         self._last_slot = None
         resp.success, resp.message = True, f"starting again from the {self.cfg.plan_source} plan at the next cycle"
@@ -202,15 +205,15 @@ class IsmpcPlanner(Node):
         try:
             pos = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses], dtype=float)
             yaws = np.array([_yaw(ps.pose.orientation) for ps in msg.poses], dtype=float)
-            times = np.array([from_time(ps.header.stamp) for ps in msg.poses], dtype=float)
-            plan = FootstepPlan(pos, times, t_ss=self.cfg.t_ss, foot_size=self.cfg.foot_size, yaws=yaws)
+            times_ns = np.array([to_ns(ps.header.stamp) for ps in msg.poses], dtype=np.int64)
+            plan = FootstepPlan(pos, times_ns * 1e-9, t_ss=self.cfg.t_ss, foot_size=self.cfg.foot_size, yaws=yaws)
         except ValueError as exc:
             self.refused += 1
             self.get_logger().error(f"refused footstep plan: {exc}")
             return
         with self.lock:
-            self.pending = plan
-        self.get_logger().info(f"new footstep plan: {len(pos)} footsteps, {times[0]:.2f}-{times[-1]:.2f} s")
+            self.pending = plan, times_ns
+        self.get_logger().info(f"new footstep plan: {len(pos)} footsteps, {plan.times[0]:.2f}-{plan.times[-1]:.2f} s")
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         cmd = (msg.linear.x, msg.linear.y, msg.angular.z)
@@ -261,9 +264,14 @@ class IsmpcPlanner(Node):
             self.t_plan = clock_ns
         else:
             self.t_plan = now_ns if self.t_plan is None else self.t_plan + self._period_ns
-        t = self.t_plan * 1e-9
-        if now - t > 10 * p.dt:
-            self.get_logger().warning(f"running {now - t:.3f} s behind the clock", throttle_duration_sec=5.0)
+        if self.core.mpc is None or self.origin_ns is None:
+            # the core counts time from its first cycle: the float arithmetic of a walk, and so the walk itself,
+            # is then the same whenever it starts (a trial paused at 0.2125 s instead of 0.2 s walked otherwise)
+            self.origin_ns = self.t_plan
+        t = (self.t_plan - self.origin_ns) * 1e-9
+        behind = now - self.t_plan * 1e-9
+        if behind > 10 * p.dt:
+            self.get_logger().warning(f"running {behind:.3f} s behind the clock", throttle_duration_sec=5.0)
         with self.lock:
             pending, self.pending = self.pending, None
             cmd, self.pending_cmd = self.pending_cmd, None
@@ -271,7 +279,9 @@ class IsmpcPlanner(Node):
         if self.core.mpc is None:
             self._start(t)
         if pending is not None:
-            self.core.set_plan(pending)
+            plan, times_ns = pending
+            self.core.set_plan(FootstepPlan(plan.positions, (times_ns - self.origin_ns) * 1e-9, t_ss=plan.t_ss,
+                                            foot_size=plan.foot_size, yaws=plan.yaws, first_left=plan.first_left))
             self.core.step_cmd = (0.0, 0.0, 0.0)  # the plan is followed as given until the next /cmd_vel
         if p.cmd_vel_timeout > 0.0 and last_cmd is not None and now - last_cmd > p.cmd_vel_timeout \
                 and self.core.walking:
@@ -310,7 +320,7 @@ class IsmpcPlanner(Node):
     def _publish(self, t: float, pred: np.ndarray) -> None:
         p = self.cfg
         state = self.core.state
-        stamp = to_time(t + p.dt)
+        stamp = self._stamp(t + p.dt)
         for name, xyz in ((COM_REF, (*state[:, 0], p.h_com)), (ZMP_REF, (*state[:, 2], 0.0))):
             msg = PointStamped()
             msg.header.stamp, msg.header.frame_id = stamp, ODOM_FRAME
@@ -323,22 +333,26 @@ class IsmpcPlanner(Node):
             return  # no prediction this cycle (the model had run away)
         for name, col, z in ((COM_PLAN, 0, p.h_com), (ZMP_PLAN, 2, 0.0)):
             path = Path()
-            path.header.stamp, path.header.frame_id = to_time(t), ODOM_FRAME
+            path.header.stamp, path.header.frame_id = self._stamp(t), ODOM_FRAME
             for j, row in enumerate(pred):
                 ps = PoseStamped()
-                ps.header.stamp, ps.header.frame_id = to_time(t + j * p.dt), ODOM_FRAME
+                ps.header.stamp, ps.header.frame_id = self._stamp(t + j * p.dt), ODOM_FRAME
                 ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = float(row[0, col]), float(row[1, col]), z
                 ps.pose.orientation.w = 1.0
                 path.poses.append(ps)
             self.pubs[name].publish(path)
 
+    def _stamp(self, t: float):
+        """The stamp of the core's time ``t`` (s since the first cycle; exact on the cycles' instants)."""
+        return from_ns(self.origin_ns + round(t * 1e9))
+
     def _plan_path(self, t: float) -> Path:
         plan = self.core.plan
         path = Path()
-        path.header.stamp, path.header.frame_id = to_time(t), ODOM_FRAME
+        path.header.stamp, path.header.frame_id = self._stamp(t), ODOM_FRAME
         for (x, y), yaw, ti in zip(plan.positions, plan.yaws, plan.times, strict=True):
             ps = PoseStamped()
-            ps.header.stamp, ps.header.frame_id = to_signed_time(float(ti)), ODOM_FRAME
+            ps.header.stamp, ps.header.frame_id = self._stamp(float(ti)), ODOM_FRAME  # before zero: sec < 0
             ps.pose.position.x, ps.pose.position.y = float(x), float(y)
             ps.pose.orientation.z, ps.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
             path.poses.append(ps)

@@ -11,7 +11,8 @@ applies to the ``/com_plan`` stamped after its own ``header.stamp`` (the planner
 arrive on different topics in no set order, and this way every run pairs them the same (a replan keeps the
 footsteps under way, so the cycle in between is walked on the previous plan alike). Until a plan applies the
 feet hold the start pose; then they move from it to the plan's over ``stance_time``. ``~/reset`` (Trigger)
-forgets the plans and starts that move again.
+forgets the plans and starts that move again. The core's time counts from the first ``/com_plan`` since
+start-up or ``~/reset`` (in integer ns: as in ``ismpc_planner``, a walk is the same whenever it starts).
 ``/diagnostics`` (1 Hz): plans and CoM plans taken or refused. A malformed plan (non-finite, fewer than 3
 footsteps, times not increasing) is refused whole and logged; the last good one stays.
 """
@@ -19,7 +20,7 @@ footsteps, times not increasing) is refused whole and logged; the last good one 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -35,7 +36,7 @@ from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import BIOLOID
 from biped_msgs_py.spin import spin_node
-from biped_msgs_py.stamps import from_time, to_ns
+from biped_msgs_py.stamps import to_ns
 
 
 @dataclass(frozen=True)
@@ -60,11 +61,16 @@ class IsmpcWalkerConfig:
                         0.05, 4.0, read_only=True)
 
 
+def plan_times_ns(msg: Path) -> np.ndarray:
+    """The footstep times of a ``/footstep_plan`` message, integer ns."""
+    return np.array([to_ns(ps.header.stamp) for ps in msg.poses], dtype=np.int64)
+
+
 def step_plan_from_path(msg: Path, t_ss: float) -> StepPlan:
     """The footstep plan of a ``/footstep_plan`` message; raises ``ValueError`` if it is malformed."""
     pos = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses], dtype=float).reshape(-1, 2)
     yaws = np.array([2.0 * math.atan2(ps.pose.orientation.z, ps.pose.orientation.w) for ps in msg.poses])
-    times = np.array([from_time(ps.header.stamp) for ps in msg.poses], dtype=float)
+    times = plan_times_ns(msg) * 1e-9
     if len(pos) < 3 or not (np.all(np.isfinite(pos)) and np.all(np.isfinite(yaws))):
         raise ValueError("a footstep plan needs at least 3 finite footsteps")
     if np.any(np.diff(times) <= 0.0):
@@ -82,7 +88,9 @@ class IsmpcWalkerNode(Node):
         self.core = FootstepGait(start=(start, start))
         self._configure(self.params.config)
         self.plan: StepPlan | None = None
-        self.pending: list[tuple[int, StepPlan]] = []  # (ns after which it applies, plan), newest last
+        # (ns after which it applies, plan, its footstep times in ns), newest last
+        self.pending: list[tuple[int, StepPlan, np.ndarray]] = []
+        self.origin_ns: int | None = None  # the first /com_plan since start-up or ~/reset: time zero of the core
         self.counts = {"plans": 0, "refused_plans": 0, "com_plans": 0, "refused_com_plans": 0, "targets": 0}
         self.pub = self.create_publisher(PoseArray, topics.FOOT_TARGETS, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
@@ -104,13 +112,17 @@ class IsmpcWalkerNode(Node):
             self.counts["refused_plans"] += 1
             self.get_logger().error(f"refused footstep plan: {exc}", throttle_duration_sec=1.0)
             return
-        self.pending = [*self.pending[-7:], (to_ns(msg.header.stamp), plan)]  # bounded
+        self.pending = [*self.pending[-7:], (to_ns(msg.header.stamp), plan, plan_times_ns(msg))]  # bounded
         self.counts["plans"] += 1
 
     def _on_com_plan(self, msg: Path) -> None:
         stamp = to_ns(msg.header.stamp)
+        if self.origin_ns is None:
+            # the core counts time from here: its float arithmetic, and so the walk, is the same whenever it starts
+            self.origin_ns = stamp
         while self.pending and self.pending[0][0] < stamp:  # plans made before this cycle apply from it on
-            self.plan = self.pending.pop(0)[1]
+            _, plan, times_ns = self.pending.pop(0)
+            self.plan = replace(plan, times=(times_ns - self.origin_ns) * 1e-9)
         if self.plan is None:
             self._publish(self.core.start, msg.header.stamp)  # hold the start pose: no plan applies yet
             return
@@ -121,7 +133,7 @@ class IsmpcWalkerNode(Node):
             self.get_logger().error("refused /com_plan: need 2 finite poses", throttle_duration_sec=1.0)
             return
         self.counts["com_plans"] += 1
-        t = from_time(poses[1].header.stamp)
+        t = (to_ns(poses[1].header.stamp) - self.origin_ns) * 1e-9
         dt = (to_ns(poses[1].header.stamp) - to_ns(poses[0].header.stamp)) * 1e-9
         com = com_ahead(pred, dt, self.params.config.lead_time) if dt > 0.0 else pred[1]
         self._publish(self.core.step(self.plan, t, com), msg.header.stamp)
@@ -132,7 +144,7 @@ class IsmpcWalkerNode(Node):
 
     def _on_reset(self, _req, resp: Trigger.Response) -> Trigger.Response:
         self.core.reset()
-        self.plan, self.pending = None, []
+        self.plan, self.pending, self.origin_ns = None, [], None
         resp.success, resp.message = True, "plans forgotten: the feet hold the start pose until the next plan"
         return resp
 

@@ -21,3 +21,44 @@ def test_the_bioloid_walks_the_course_on_ismpc_through_the_node_graph(tmp_path, 
     data = load_bag(tmp_path / "bag", ["/footstep_plan", "/foot_targets", "/joint_commands"])
     assert data["/footstep_plan"].log_time.size >= 1
     assert data["/foot_targets"].log_time.size > 500 and data["/joint_commands"].log_time.size > 500
+
+
+@pytest.mark.slow
+def test_the_walk_is_the_same_whenever_the_trial_starts(tmp_path, ros, ros_env):
+    # the planner and the walker count time from their first cycle after a reset: a trial started at 1.0 s and
+    # one started at 1.7 s walk alike to the last digit (before, the float arithmetic of absolute times made
+    # a trial paused 12.5 ms later walk 1 m 0.05 s slower)
+    import yaml
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+
+    doc = yaml.safe_load(share_path("bioloid_gait", "config", "ismpc_walk.yaml").read_text())
+    doc["nodes"] = [n for n in doc["nodes"] if n["executable"] != "record"]
+    referee = next(n for n in doc["nodes"] if n["executable"] == "course_referee")
+    referee["overrides"]["autostart"] = False
+    graph = tmp_path / "graph.yaml"
+    graph.write_text(yaml.safe_dump(doc))
+    probe = ros.node()
+    clock: list[float] = [0.0]
+    probe.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    start = probe.create_client(Trigger, "/course_referee/start_trial")
+    results = []
+    for start_at in (1.0, 1.7):
+        proc = subprocess.Popen([sys.executable, "-m", "biped_msgs_py.tools.run_graph", str(graph), "--output-dir",
+                                 str(tmp_path / f"run{start_at}")], env=ros_env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        try:
+            clock[:] = [0.0]
+            ros.wait_for(lambda t=start_at: clock[-1] >= t, timeout=90.0, what=f"the clock at {start_at} s")
+            assert ros.call(start, Trigger.Request(), timeout=30.0).success
+            out, _ = proc.communicate(timeout=300)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        line = next((ln for ln in out.splitlines() if ln.startswith("[course_referee] {")), None)
+        assert line is not None, out[-3000:]
+        results.append(json.loads(line.split(" ", 1)[1]))
+    first, later = results
+    assert first["completed"] and not first["fell"], first
+    assert first["travel_time_s"] == later["travel_time_s"] and first["distance_m"] == later["distance_m"]
