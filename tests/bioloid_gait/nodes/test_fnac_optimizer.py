@@ -118,7 +118,8 @@ def test_each_result_is_matched_to_the_trial_it_started_and_a_stop_mid_trial_log
         fake.result(6, 1.0)
         fake.result(99, 2.0)
         time.sleep(0.05)
-        return any("ignored /trial_result of trial 99" in line for line in proc.lines)
+        # both: while the subscription is being matched the first of the two can be lost and the second not
+        return all(any(f"ignored /trial_result of trial {k}" in line for line in proc.lines) for k in (6, 99))
 
     ros.wait_for(stale_ignored, what="results of other trials ignored")
     fake.result(7, 12.5)
