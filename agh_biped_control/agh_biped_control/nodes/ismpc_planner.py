@@ -190,7 +190,8 @@ class IsmpcPlanner(Node):
             self.pending, self.pending_cmd, self.last_cmd_time = None, None, None
         self.t_plan = self.origin_ns = None
         self.core.mpc = None  # the next cycle starts again from the plan source, at rest
-        self._last_slot = None
+        # the slot of the present stop stays done: the next cycle is the next stop's, not whichever of the clocks
+        # between the stops arrives first (the walk's time zero fell on one of two such clocks, by timing)
         resp.success, resp.message = True, f"starting again from the {self.cfg.plan_source} plan at the next cycle"
         return resp
 

@@ -145,3 +145,47 @@ def test_cmd_vel_walks_clipped_steps_published_on_footstep_plan_and_a_zero_comma
     last = plans[-1].poses
     assert abs(last[-1].pose.position.x - last[-2].pose.position.x) < 1e-9  # the feet together, side by side
     assert abs(abs(last[-1].pose.position.y - last[-2].pose.position.y) - 0.084) < 1e-9
+
+
+def test_after_a_reset_on_sim_time_the_walk_starts_at_the_next_stop_and_is_the_same_as_the_first(ros, start_node):
+    # /clock as a lock-stepped bridge publishes it: every physics step (240 Hz), stopping at multiples of dt
+    # until the command. After ~/reset the next cycle is the next stop's, never a clock between stops, and the
+    # walk from there (counted from its first cycle) is the one the node walked from start-up, to the last bit.
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+
+    from biped_msgs_py.stamps import from_ns, to_ns
+
+    start_node("agh_biped_control.nodes.ismpc_planner", use_sim_time=True, dt=0.0125, n_steps=4, t_start=0.2)
+    probe = ros.node()
+    plans: list[Path] = []
+    probe.create_subscription(Path, topics.COM_PLAN, plans.append, 1000)
+    clock = probe.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
+    reset = probe.create_client(Trigger, "/ismpc_planner/reset")
+    ros.wait_for(lambda: clock.get_subscription_count() > 0, what="the planner on /clock")
+    step_ns, stop_ns = 1_000_000_000 // 240 + 1, 12_500_000  # 4.1667 ms, rounded as to_time would
+
+    def run_stops(first_ns: int, n: int) -> list[Path]:
+        got = []
+        for k in range(n):
+            stop = first_ns + k * stop_ns
+            for between in (stop - 2 * step_ns, stop - step_ns):  # the clocks between the stops
+                if k > 0 or first_ns > stop_ns:
+                    clock.publish(Clock(clock=from_ns(between)))
+            # sent again until answered, as the bridge does after a long wait (a first message can be lost while
+            # the subscription is matched; a repeated stop is the same slot: no second cycle)
+            ros.wait_for(lambda s=stop: clock.publish(Clock(clock=from_ns(s))) or any(
+                to_ns(p.header.stamp) == s for p in plans), what=f"the cycle at {stop} ns")
+            got.append(next(p for p in plans if to_ns(p.header.stamp) == stop))
+        return got
+
+    first = run_stops(stop_ns, 40)
+    assert ros.call(reset, Trigger.Request()).success
+    again = run_stops(41 * stop_ns, 40)
+    stamps = [to_ns(p.header.stamp) for p in plans]
+    assert all(s % stop_ns == 0 for s in stamps)  # no cycle on a clock between stops
+    assert len(stamps) == len(set(stamps)) == 80
+
+    def shape(p: Path) -> list[tuple[float, float]]:
+        return [(ps.pose.position.x, ps.pose.position.y) for ps in p.poses]
+    assert [shape(p) for p in first] == [shape(p) for p in again]
