@@ -99,7 +99,7 @@ class CourseReferee(Node):
     def start_trial(self) -> tuple[bool, str]:
         """Pause, reset the robot and the gait, resume; the trial is timed from the next odometry."""
         if self.state != "idle":
-            return False, f"a trial is {self.state}"
+            return False, f"trial {self.trials} is {self.state}"  # a client whose answer was lost reads its trial here
         if not all(c.service_is_ready() for c in self._trial_clients()):
             return False, "reset services not available"
         self.trials += 1

@@ -11,7 +11,10 @@ writes the best parameters as a ``gait_generator`` YAML. A restart with the same
 Each ``/trial_result`` is matched to the trial this node started: the referee answers ``~/start_trial``
 with the trial's number (``starting trial N``) and puts it in the result (value ``trial``); a result of any
 other trial (a late one, another client's) is ignored and counted. Stopping mid-trial logs nothing for the
-unfinished trial.
+unfinished trial. An answer to ``~/start_trial`` can be lost (Fast DDS drops a response whose client it has
+not matched yet, ros2/rmw_fastrtps#390): without one within ``START_RESEND_S`` the request is sent again, and
+the referee's refusal of it, ``trial N is running`` (or pausing, resetting, arming), names the trial the first
+request started (another client starting a trial in those seconds would be taken for it).
 """
 
 from __future__ import annotations
@@ -61,6 +64,9 @@ class FnacOptimizerConfig:
     referee_node: str = param("/course_referee", "Node that runs the trials", read_only=True)
 
 
+START_RESEND_S = 2.0  # a start_trial answer not back by then is taken as lost, and the request sent again
+
+
 class TrialCancelledError(Exception):
     """The node is stopping: the trial in flight is not logged."""
 
@@ -71,6 +77,12 @@ def started_trial(message: str) -> int:
     if m is None:
         raise RuntimeError(f"the referee did not say which trial it started: {message!r}")
     return int(m.group(1))
+
+
+def busy_trial(message: str) -> int | None:
+    """The trial a referee's refusal says is under way (``trial N is running``), or ``None``."""
+    m = re.fullmatch(r"trial (\d+) is (pausing|resetting|arming|running)", message)
+    return int(m.group(1)) if m else None
 
 
 class FnacOptimizer(Node):
@@ -118,6 +130,15 @@ class FnacOptimizer(Node):
                 return event.is_set()
         return True
 
+    def _answer_within(self, future, seconds: float):
+        """The service's answer if it comes within ``seconds``, else ``None`` (the request withdrawn)."""
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        if done.wait(seconds) and future.result() is not None:
+            return future.result()
+        self.start_trial.remove_pending_request(future)
+        return None
+
     def _wait(self, future, what: str) -> object:
         done = threading.Event()
         future.add_done_callback(lambda _f: done.set())
@@ -142,18 +163,30 @@ class FnacOptimizer(Node):
             self._expected, self._result = None, None
             self._early.clear()
             self._result_ready.clear()
-        deadline = time.monotonic() + 30.0
+        deadline = time.monotonic() + max(30.0, self.cfg.trial_timeout)
+        lost = False
         while True:  # the referee refuses while its own clients are still discovering the reset services
             if self._stop.is_set():
                 raise TrialCancelledError
-            resp = self._wait(self.start_trial.call_async(Trigger.Request()), self.start_trial.srv_name)
+            resp = self._answer_within(self.start_trial.call_async(Trigger.Request()), START_RESEND_S)
+            if resp is None:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"no answer from {self.start_trial.srv_name}")
+                lost = True
+                self.get_logger().warning(f"no answer to {self.start_trial.srv_name} within {START_RESEND_S:g} s: "
+                                          "asking again", throttle_duration_sec=5.0)
+                continue
             if resp.success:
+                trial = started_trial(resp.message)
+                break
+            if lost and (trial := busy_trial(resp.message)) is not None:
+                self.get_logger().info(f"the answer to the start of trial {trial} was lost: following it")
                 break
             if time.monotonic() > deadline:
                 raise RuntimeError(f"trial not started: {resp.message}")
             time.sleep(0.2)
         with self._lock:
-            self._expected = started_trial(resp.message)
+            self._expected = trial
             early, self._early = self._early, {}
             for trial, msg in early.items():  # a result may overtake the referee's answer
                 self._match(trial, msg)

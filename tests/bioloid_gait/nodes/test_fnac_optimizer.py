@@ -47,10 +47,11 @@ class FakeTrials:
 
     Their services are opened only once the optimizer's endpoints have been discovered (:meth:`open`): a
     service that has not yet matched the client's response reader drops its answer after 100 ms (Fast DDS),
-    and on a loaded machine discovery takes longer than that.
+    and on a loaded machine discovery takes longer than that. Like the referee, it refuses a start while a
+    trial is under way (``trial N is running``); ``answer_delay_s`` holds back its first answer.
     """
 
-    def __init__(self, ros):
+    def __init__(self, ros, answer_delay_s: float = 0.0):
         from diagnostic_msgs.msg import DiagnosticStatus
 
         from biped_msgs_py import topics
@@ -59,6 +60,8 @@ class FakeTrials:
         self.probe = ros.node("trial_result_probe")
         self.pub = self.probe.create_publisher(DiagnosticStatus, topics.TRIAL_RESULT, topics.STATE_QOS)
         self.next_trial, self.started = 7, []
+        self.running: int | None = None
+        self.answer_delay_s = answer_delay_s
 
     def open(self) -> None:
         """Wait until the optimizer is discovered, then offer its gait parameters and ``start_trial``."""
@@ -90,14 +93,22 @@ class FakeTrials:
         deadline = time.monotonic() + 2.0  # the request can come before this side has discovered the client
         while not self._client_known() and time.monotonic() < deadline:
             time.sleep(0.01)
+        if self.running is not None:
+            resp.success, resp.message = False, f"trial {self.running} is running"
+            return resp
         self.started.append(self.next_trial)
+        self.running = self.next_trial
         resp.success, resp.message = True, f"starting trial {self.next_trial}"
         self.next_trial += 1
+        time.sleep(self.answer_delay_s)  # longer than the optimizer waits: to it, a lost answer
+        self.answer_delay_s = 0.0
         return resp
 
     def result(self, trial: int, travel_time_s: float) -> None:
         from biped_msgs_py import diagnostics
 
+        if trial == self.running:
+            self.running = None
         values = {"travel_time_s": travel_time_s, "completed": True, "fell": False, "left_lane": False,
                   "timed_out": False, "distance_m": 1.0, "trial": trial}
         self.pub.publish(diagnostics.status("course_referee", diagnostics.OK, f"trial {trial}", values))
@@ -131,6 +142,22 @@ def test_each_result_is_matched_to_the_trial_it_started_and_a_stop_mid_trial_log
     assert proc.returncode == 0, out
     assert "not logged" in out and "ignored /trial_result of trial 6" in out
     assert len(load_records(log)) == 1  # nothing for the unfinished trial
+
+
+def test_a_lost_answer_to_the_trial_start_is_asked_again_and_the_trial_followed(ros, start_node, tmp_path):
+    # the referee started trial 7 but its answer did not come back in time: the optimizer asks again, the
+    # refusal ("trial 7 is running") names the trial, and the optimizer follows it: one trial, one record
+    fake = FakeTrials(ros, answer_delay_s=3.0)
+    log = tmp_path / "trials.jsonl"
+    proc = start_node("bioloid_gait.nodes.fnac_optimizer", trials=5, warm_trials=2, log_path=str(log),
+                      trial_timeout=60.0)
+    fake.open()
+    ros.wait_for(lambda: any("answer to the start of trial 7 was lost" in ln for ln in proc.lines), timeout=20.0,
+                 what="the lost answer noticed")
+    fake.result(7, 12.0)
+    ros.wait_for(lambda: log.exists() and len(load_records(log)) == 1, what="trial 7 logged")
+    assert load_records(log)[0]["travel_time_s"] == 12.0
+    ros.wait_for(lambda: fake.started == [7, 8], what="the next trial started")
 
 
 def test_a_new_trial_timeout_and_exit_when_done_take_effect_at_run_time(ros, start_node, node_params, tmp_path):
