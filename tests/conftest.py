@@ -70,7 +70,7 @@ class RosHarness:
         thread used to end on it silently, and every later service call of the test timed out. Any other
         error is kept in :attr:`error` and fails the test's next wait or call.
         """
-        from rclpy._rclpy_pybind11 import InvalidHandle
+        from rclpy.exceptions import InvalidHandle
 
         while self.context.ok():
             try:

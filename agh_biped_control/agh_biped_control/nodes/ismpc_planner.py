@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -281,8 +281,7 @@ class IsmpcPlanner(Node):
             self._start(t)
         if pending is not None:
             plan, times_ns = pending
-            self.core.set_plan(FootstepPlan(plan.positions, (times_ns - self.origin_ns) * 1e-9, t_ss=plan.t_ss,
-                                            foot_size=plan.foot_size, yaws=plan.yaws, first_left=plan.first_left))
+            self.core.set_plan(replace(plan, times=(times_ns - self.origin_ns) * 1e-9))
             self.core.step_cmd = (0.0, 0.0, 0.0)  # the plan is followed as given until the next /cmd_vel
         if p.cmd_vel_timeout > 0.0 and last_cmd is not None and now - last_cmd > p.cmd_vel_timeout \
                 and self.core.walking:

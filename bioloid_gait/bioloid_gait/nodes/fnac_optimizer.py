@@ -130,13 +130,15 @@ class FnacOptimizer(Node):
                 return event.is_set()
         return True
 
-    def _answer_within(self, future, seconds: float):
-        """The service's answer if it comes within ``seconds``, else ``None`` (the request withdrawn)."""
+    @staticmethod
+    def _answer_within(client, request, seconds: float):
+        """``client``'s answer to ``request`` if it comes within ``seconds``, else ``None`` (the request withdrawn)."""
+        future = client.call_async(request)
         done = threading.Event()
         future.add_done_callback(lambda _f: done.set())
         if done.wait(seconds) and future.result() is not None:
             return future.result()
-        self.start_trial.remove_pending_request(future)
+        client.remove_pending_request(future)
         return None
 
     def _wait(self, future, what: str) -> object:
@@ -168,7 +170,7 @@ class FnacOptimizer(Node):
         while True:  # the referee refuses while its own clients are still discovering the reset services
             if self._stop.is_set():
                 raise TrialCancelledError
-            resp = self._answer_within(self.start_trial.call_async(Trigger.Request()), START_RESEND_S)
+            resp = self._answer_within(self.start_trial, Trigger.Request(), START_RESEND_S)
             if resp is None:
                 if time.monotonic() > deadline:
                     raise TimeoutError(f"no answer from {self.start_trial.srv_name}")
@@ -188,8 +190,8 @@ class FnacOptimizer(Node):
         with self._lock:
             self._expected = trial
             early, self._early = self._early, {}
-            for trial, msg in early.items():  # a result may overtake the referee's answer
-                self._match(trial, msg)
+            for k, msg in early.items():  # a result may overtake the referee's answer
+                self._match(k, msg)
         if not self._wait_event(self._result_ready) and not self._stop.is_set():
             raise TimeoutError(f"no /trial_result for trial {self._expected}")
         if self._stop.is_set():
