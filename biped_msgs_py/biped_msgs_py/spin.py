@@ -20,8 +20,11 @@ callbacks still pending.
 The clean-up comes in two parts. A node's own resources (actuators, device ports, files) are released first,
 by its ``release()`` method if it has one (idempotent; its ``destroy_node`` calls it too). Then rclpy
 tears the node and the context down; that can hang inside rcl/Fast DDS (seen once in a few hundred node
-shutdowns, in ``destroy_when_not_in_use``), so it gets ``TEARDOWN_S``: past that the process prints every
-thread's stack to stderr, says so, and exits with status 0, everything of its own already released.
+shutdowns, in ``destroy_when_not_in_use``), so it gets what is left of ``TEARDOWN_S`` counted from the start
+of the clean-up (at least ``TEARDOWN_MIN_S``): past that the process prints every thread's stack to stderr,
+says so, and exits with status 0, everything of its own already released. Counted from the start, the whole
+clean-up fits in ``run_graph``'s 5 s between SIGINT and SIGKILL (counted from the teardown alone, after an
+executor shutdown of up to 2 s, a hang there was killed first: status -9, a failed graph run in CI).
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 import rclpy
@@ -42,7 +46,8 @@ from rclpy.signals import SignalHandlerOptions
 __all__ = ["default_executor", "spin_node"]
 
 WAKE_PERIOD_S = 0.1
-TEARDOWN_S = 3.0
+TEARDOWN_S = 3.0  # the whole clean-up, from the signal
+TEARDOWN_MIN_S = 0.5  # the rclpy teardown, however long the node's own clean-up took
 DRAIN_WAIT_S = 0.05
 
 
@@ -92,6 +97,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
         if rclpy.ok():
             raise
     finally:
+        cleanup_start = time.monotonic()
         for s in previous:
             signal.signal(s, signal.SIG_IGN)  # nothing interrupts the clean-up
         try:
@@ -104,20 +110,20 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
             if callable(release):
                 release()
         finally:
-            _teardown(node)
+            _teardown(node, max(TEARDOWN_MIN_S, TEARDOWN_S - (time.monotonic() - cleanup_start)))
             for s, handler in previous.items():
                 signal.signal(s, handler)
 
 
-def _teardown(node: Node | None) -> None:
-    """``destroy_node`` and ``try_shutdown`` within :data:`TEARDOWN_S`, else report and exit (see the module)."""
+def _teardown(node: Node | None, budget_s: float) -> None:
+    """``destroy_node`` and ``try_shutdown`` within ``budget_s``, else report and exit (see the module)."""
     done = threading.Event()
 
     def deadline() -> None:
-        if done.wait(TEARDOWN_S):
+        if done.wait(budget_s):
             return
-        print(f"[spin_node] rclpy's teardown did not finish within {TEARDOWN_S:g} s (rcl/DDS); the node's own "
-              "resources were released before it. Stacks, then exit:", file=sys.stderr, flush=True)
+        print(f"[spin_node] rclpy's teardown did not finish within {TEARDOWN_S:g} s of the signal (rcl/DDS); the "
+              "node's own resources were released before it. Stacks, then exit:", file=sys.stderr, flush=True)
         faulthandler.dump_traceback(all_threads=True)
         sys.stdout.flush()
         os._exit(0)
