@@ -3,7 +3,7 @@
 :class:`DynamixelChain` turns joint-space requests into bus transactions: one SYNC_WRITE of goal
 position + moving speed per command cycle, one 8-byte READ at address 36 (present position, speed,
 load, voltage... up to 43) per servo, torque on/off, and overload recovery (rewrite the torque limit the
-alarm shutdown zeroed).
+alarm shutdown zeroed, with torque off).
 """
 
 from __future__ import annotations
@@ -129,8 +129,12 @@ class DynamixelChain:
         self.write_goals({j: (s.position, speed) for j, s in states.items()})
 
     def recover(self, joint: str) -> None:
-        """After an overload shutdown: copy max torque (14) into the torque limit (34), torque on."""
+        """After an overload shutdown: torque off, then max torque (14) copied into the torque limit (34).
+
+        Torque stays off: restoring the limit with torque on would drive the servo to whatever goal it
+        holds. Torque comes back through the driver's activation (goal = present position first).
+        """
         servo_id = self.map.ids[self.index[joint]]
         pkt = self.bus.read(servo_id, Addr.MAX_TORQUE, 2)
+        self.bus.write(servo_id, Addr.TORQUE_ENABLE, b"\x00")
         self.bus.write(servo_id, Addr.TORQUE_LIMIT, pkt.params)
-        self.bus.write(servo_id, Addr.TORQUE_ENABLE, b"\x01")

@@ -1,9 +1,11 @@
 """Node ``dynamixel_driver``: AX-12A servos on a Protocol 1.0 bus behind ``/joint_commands`` and ``/joint_states``.
 
-Lifecycle node: configure opens the port and pings every servo (a missing servo is reported by id and
-left out), activate makes each goal its present position and enables torque, deactivate disables
-torque, shutdown (and SIGINT/SIGTERM) disables torque and closes the port. With ``autostart`` (default)
-it configures and activates itself.
+Lifecycle node: configure opens the port, pings every servo (a missing servo is reported by id and
+left out) and disables torque on all; activate disables torque, reads every servo afresh, makes each goal
+the position just read and enables torque on the servos that answered (one that cannot be read is left
+with its torque off, reported, and not driven until the next activation); deactivate disables torque,
+forgetting every command and state; shutdown (and SIGINT/SIGTERM) disables torque and closes the port.
+With ``autostart`` (default) it configures and activates itself.
 
 The bus is driven one transaction at a time, from a wall-clock timer (:data:`BUS_TICK_S`), so a command is
 never kept waiting behind a whole pass of reads: a fresh command goes out as one SYNC_WRITE (goal position +
@@ -12,19 +14,22 @@ is one READ per servo and one health READ (round robin) and ends with ``/joint_s
 12 AX-12A reads about 55-75 passes a second (each READ waits for the USB adapter's 1 ms latency timer); a gait
 at 50 Hz still has every one of its commands written within a READ (~1.5 ms), where a pass that wrote first and
 then read everything wrote at most one command per pass and merged the rest. ``/diagnostics`` at 1 Hz with
-each servo's voltage, temperature, error bits and timeouts. Watchdog: without a fresh command for
-``command_timeout`` the servos hold their present position or lose torque (``watchdog_action``).
-``~/recover`` (Trigger) rewrites the torque limit after an overload or heat shutdown and re-enables torque.
+each servo's voltage, temperature, error bits and timeouts. Watchdog, per joint and on a steady clock
+(armed at activation): a joint without a fresh command for ``command_timeout`` holds its present position or
+loses torque (``watchdog_action``), whatever the other joints get. A servo whose READ goes unanswered is
+published as NaN from that pass on, named on ``/diagnostics``, and ``missed_replies_limit`` passes in a row
+are a failure (torque off, error processing). ``~/recover`` (Trigger) only clears an overload or heat
+shutdown (rewrites the torque limit with torque off); torque comes back only through an activation.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
@@ -35,7 +40,7 @@ from bioloid_gait.dynamixel.transport import SerialTransport, TransportError
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.convert import JointVector, to_joint_state
 from biped_msgs_py.driver.driver_node import DriverNode
-from biped_msgs_py.driver.watchdog import CommandWatchdog
+from biped_msgs_py.driver.watchdog import JointWatchdog
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import BIOLOID
 from biped_msgs_py.spin import spin_node
@@ -56,7 +61,9 @@ class DynamixelDriverConfig:
                                "commands are written as they come", 1.0, 500.0, read_only=True)
     read_timeout: float = param(0.01, "Timeout of one status packet in s", 0.001, 1.0, read_only=True)
     status_return_level: int = param(1, "The servos' status return level (0, 1, 2)", 0, 2, read_only=True)
-    command_timeout: float = param(0.5, "Watchdog: longest silence on /joint_commands in s", 0.01, 60.0)
+    command_timeout: float = param(0.5, "Watchdog: longest silence of one joint's commands in s", 0.01, 60.0)
+    missed_replies_limit: int = param(25, "Passes in a row a servo may leave unanswered before the driver fails "
+                                          "(torque off, error processing)", 1, 10_000)
     watchdog_action: str = param("hold", "What the watchdog does", choices=("hold", "torque_off"))
     autostart: bool = param(True, "Configure and activate at start (no lifecycle CLI needed)", read_only=True)
     compliance_margin: int = param(1, "AX-12A compliance margin written to every servo at configure, position units "
@@ -95,11 +102,13 @@ class DynamixelDriver(DriverNode):
         p = self.params.config
         self.servo_map = p.servo_map()
         self.transport_factory = transport_factory or (lambda: SerialTransport(p.port, p.baud_rate))
-        self.watchdog = CommandWatchdog(p.command_timeout)
+        self.watchdog = JointWatchdog(p.command_timeout)
+        self.missed_limit = p.missed_replies_limit
         self.chain: DynamixelChain | None = None
-        self.present: list[str] = []
+        self.present: list[str] = []  # servos that answered at configure (read every pass)
+        self.driven: list[str] = []  # servos read at activation, torque on: the ones commands may name
         self.pending: dict[str, tuple[float, float]] = {}
-        self.watchdog_torque_off = False  # torque was switched off by the watchdog (not by a deactivation)
+        self.watchdog_torque_off: set[str] = set()  # joints whose torque the watchdog switched off
         self.states: dict[str, ServoState] = {}
         self.health: dict[str, dict] = {n: {"timeouts": 0, "errors": (), "error_counts": Counter()}
                                         for n in self.servo_map.joint_names}
@@ -108,10 +117,10 @@ class DynamixelDriver(DriverNode):
         self._next_pass = 0.0  # monotonic s: when the next pass may start
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
-        self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
+        self.create_command_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
         self.create_service(Trigger, "~/recover", self._on_recover)
-        self.create_timer(BUS_TICK_S, self.tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.create_timer(1.0, self._diagnostics)
+        self.create_steady_timer(BUS_TICK_S, self.tick)
+        self.create_steady_timer(1.0, self._diagnostics)
         self.autostart(p.autostart)
 
     @property
@@ -121,6 +130,7 @@ class DynamixelDriver(DriverNode):
 
     def _on_config(self, old: DynamixelDriverConfig, new: DynamixelDriverConfig) -> None:
         self.watchdog.timeout = new.command_timeout  # the present silence is measured against it from now
+        self.missed_limit = new.missed_replies_limit
 
     # --- driver hooks (DriverNode wires them to the lifecycle and fails safe) -------------------
     def open_device(self) -> None:
@@ -140,16 +150,28 @@ class DynamixelDriver(DriverNode):
         self.get_logger().info(f"{len(self.present)} of {len(self.servo_map.ids)} servos on {self.cfg.port}")
 
     def start_device(self) -> None:
-        """Goals = present positions, then torque on."""
-        self._read_all()
-        self.chain.hold_present(self.states)
-        self.chain.set_torque(True, [self.servo_map.ids[self.chain.index[n]] for n in self.present])
-        self.watchdog.reset()
-        self.watchdog_torque_off = False
+        """Read every servo afresh; goals = the positions just read, torque on for those; the rest stay limp."""
+        for _ in range(3):  # one lost status packet must not leave a servo limp for the whole session
+            self._read_all([n for n in self.present if n not in self.states])
+        self.driven = [n for n in self.present if n in self.states]
+        unread = [n for n in self.present if n not in self.states]
+        if unread:
+            self.fault = f"not read at activation, torque left off: {', '.join(unread)}"
+            self.get_logger().error(self.fault)
+        self.chain.hold_present({n: self.states[n] for n in self.driven})
+        self.chain.set_torque(True, self._ids(self.driven))
+        self.watchdog.arm(self.driven, self._now())
+        self.watchdog_torque_off = set()
+
+    def _ids(self, names) -> list[int]:
+        return [self.servo_map.ids[self.chain.index[n]] for n in names]
 
     def clear_commands(self) -> None:
-        """Forget the goals not yet written (and start the next pass afresh)."""
+        """Forget the goals not yet written and every state read before (the next pass starts afresh)."""
         self.pending.clear()
+        self.states.clear()
+        self.driven = []
+        self.watchdog.disarm()
         self._to_read = []
 
     def stop_actuators(self) -> None:
@@ -173,7 +195,11 @@ class DynamixelDriver(DriverNode):
             except (TimeoutError, DxlError) as exc:
                 self.health[name]["timeouts"] += 1
                 self.health[name]["last_error"] = str(exc)
+                self.states.pop(name, None)  # never shown as fresh: NaN from this pass on
+                if self.active:
+                    self.reply_missed(name)
                 continue
+            self.reply_seen(name)
             self.states[name] = s
             self._note_errors(name, s.errors)
             if SHUTDOWN_ERRORS & set(s.errors) and not self.health[name].get("shutdown"):
@@ -190,18 +216,20 @@ class DynamixelDriver(DriverNode):
         return time.monotonic()
 
     def _on_command(self, msg: JointTrajectory) -> None:
-        cmd = self.accept_command(msg, BIOLOID, self.present, positions_only=True)
+        cmd = self.accept_command(msg, BIOLOID, self.driven, positions_only=True)
         if cmd is None:
             return
-        speeds = cmd.velocity if cmd.velocity is not None else BIOLOID.velocity_limit[:len(cmd.names)]
+        speeds = cmd.velocity if cmd.velocity is not None else \
+            [BIOLOID.velocity_limit[BIOLOID.index[n]] for n in cmd.names]
         for name, q, v in zip(cmd.names, cmd.position, speeds, strict=True):
             self.pending[name] = (float(q), float(v))
-        self.watchdog.feed(self._now())
-        if self.watchdog_torque_off and self.active:  # the watchdog switched torque off: a fresh command ends it
-            ids = [self.servo_map.ids[self.chain.index[n]] for n in self.present]
-            if self.guard(lambda: self.chain.hold_present(self.states)) and \
-                    self.guard(lambda: self.chain.set_torque(True, ids)):
-                self.watchdog_torque_off = False
+        self.watchdog.feed(cmd.names, self._now())
+        back = [n for n in cmd.names if n in self.watchdog_torque_off]
+        if back:  # the watchdog switched these off: a fresh command brings them back, from where they are
+            held = {n: self.states[n] for n in back if n in self.states}
+            if self.guard(lambda: self.chain.hold_present(held)) and \
+                    self.guard(lambda: self.chain.set_torque(True, self._ids(back))):
+                self.watchdog_torque_off -= set(back)
 
     def cycle(self) -> None:
         """One bus transaction: the watchdog, then a pending command's SYNC_WRITE or the pass's next READ.
@@ -212,14 +240,18 @@ class DynamixelDriver(DriverNode):
         if self.chain is None:
             return
         now = self._now()
-        if self.watchdog.check(now):
-            self.counts["watchdog_trips"] += 1
-            self.pending.clear()
+        expired = self.watchdog.check(now)
+        if expired:
+            self.counts["watchdog_trips"] += len(expired)
+            for n in expired:
+                self.pending.pop(n, None)
             if self.cfg.watchdog_action == "torque_off":
-                self.watchdog_torque_off = self.guard(lambda: self.chain.set_torque(False))
+                if self.guard(lambda: self.chain.set_torque(False, self._ids(expired))):
+                    self.watchdog_torque_off |= set(expired)
             else:
-                self.guard(lambda: self.chain.hold_present(self.states))
-            self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: {self.cfg.watchdog_action}")
+                self.guard(lambda: self.chain.hold_present({n: self.states[n] for n in expired if n in self.states}))
+            self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: {self.cfg.watchdog_action} "
+                                      f"({', '.join(expired)})")
         if self.pending:
             goals, self.pending = self.pending, {}
             self.guard(lambda: self.chain.write_goals(goals))
@@ -256,23 +288,40 @@ class DynamixelDriver(DriverNode):
             self.health[name]["timeouts"] += 1
 
     def _publish_states(self) -> None:
+        """Every present servo; one whose last READ went unanswered is NaN (stale, never shown as fresh)."""
         self.counts["cycles"] += 1
-        names = [n for n in self.present if n in self.states]
-        vec = JointVector(tuple(names), [self.states[n].position for n in names],
-                          [self.states[n].velocity for n in names], [self.states[n].effort for n in names])
+        nan = ServoState(math.nan, math.nan, math.nan, ())
+        st = [self.states.get(n, nan) for n in self.present]
+        vec = JointVector(tuple(self.present), [s.position for s in st], [s.velocity for s in st],
+                          [s.effort for s in st])
         self.pub_js.publish(to_joint_state(vec, self.get_clock().now().to_msg()))
 
     def _on_recover(self, _req, resp: Trigger.Response) -> Trigger.Response:
+        """Clear overload / heat shutdowns: torque off on the servo, its torque limit rewritten. Never drives.
+
+        A servo recovered while the driver is active stays limp (not driven) until the next activation, which
+        makes its goal its present position before torque comes back.
+        """
         if self.chain is None:
             resp.success, resp.message = False, "not configured"
             return resp
-        done = []
+        done, failed = [], []
         for name in self.present:
             if self.health[name].get("shutdown") or SHUTDOWN_ERRORS & set(self.health[name]["errors"]):
-                if self.guard(lambda n=name: self.chain.recover(n)):
-                    self.health[name]["shutdown"] = False
-                    done.append(name)
-        resp.success, resp.message = True, f"torque limit restored on {done or 'no servo (none shut down)'}"
+                try:
+                    self.chain.recover(name)
+                except (TimeoutError, DxlError, *self.BUS_ERRORS) as exc:
+                    failed.append(f"{name} ({exc})")
+                    continue
+                self.health[name]["shutdown"] = False
+                done.append(name)
+                if name in self.driven:
+                    self.driven.remove(name)
+                    self.watchdog.last.pop(name, None)
+        resp.success = not failed
+        resp.message = (f"shutdown cleared on {done or 'no servo (none shut down)'}, torque off"
+                        + ("; activate the driver to drive them again" if done else "")
+                        + (f"; failed: {', '.join(failed)}" if failed else ""))
         return resp
 
     def _diagnostics(self) -> None:
@@ -280,11 +329,14 @@ class DynamixelDriver(DriverNode):
         for name, i in zip(self.servo_map.joint_names, self.servo_map.ids, strict=True):
             h = self.health[name]
             missing = name not in self.present
+            silent = self.missed.get(name, 0)
+            limp = self.active and not missing and name not in self.driven
             errs = list(h["errors"])
-            level = diagnostics.ERROR if missing or SHUTDOWN_ERRORS & set(errs) else \
-                diagnostics.WARN if errs or h["timeouts"] else diagnostics.OK
-            msg = "not answering" if missing else ", ".join(errs) or (f"{h['timeouts']} timeouts" if h["timeouts"]
-                                                                      else "ok")
+            level = diagnostics.ERROR if missing or silent or SHUTDOWN_ERRORS & set(errs) else \
+                diagnostics.WARN if errs or h["timeouts"] or limp else diagnostics.OK
+            msg = "not answering" if missing else f"not answering ({silent} passes in a row)" if silent else \
+                ", ".join(errs) or ("not driven: torque off until the next activation" if limp else
+                                    f"{h['timeouts']} timeouts" if h["timeouts"] else "ok")
             statuses.append(diagnostics.status(
                 f"dynamixel_driver: {name}", level, msg,
                 {"id": i, "voltage_v": h.get("voltage", float("nan")),
@@ -293,10 +345,14 @@ class DynamixelDriver(DriverNode):
                  "timeouts": h["timeouts"], "last_error": h.get("last_error", "")},
                 hardware_id=f"ax12a/{i}"))
         bus = self.chain.bus.stats.as_dict(self.chain.bus.parser) if self.chain else {}
-        level = self.driver_level(self.chain is not None, bool(self.counts["refused"] or self.watchdog.tripped))
+        silent = self.silent()
+        level = self.driver_level(self.chain is not None,
+                                  bool(self.counts["refused"] or self.watchdog.tripped or silent))
         statuses.append(diagnostics.status("dynamixel_driver", level, self.fault or "ok",
                                            {**self.counts, **bus, "active": self.active, "state": self.lifecycle_state,
-                                            "watchdog_tripped": self.watchdog.tripped}, hardware_id=self.cfg.port))
+                                            "watchdog_tripped": ",".join(sorted(self.watchdog.tripped)),
+                                            "silent": ",".join(silent), "driven": ",".join(self.driven)},
+                                           hardware_id=self.cfg.port))
         self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), *statuses))
 
 

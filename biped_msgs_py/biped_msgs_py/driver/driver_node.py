@@ -1,14 +1,24 @@
 """Lifecycle scaffolding every actuator driver shares, so that each fails safe the same way.
 
 A driver subclasses :class:`DriverNode` and fills in six hooks: ``open_device`` (configure: open the
-port, find the devices), ``start_device`` (activate), ``stop_actuators`` (torque / motors off, best
-effort, never raises), ``close_device``, ``clear_commands`` (forget every pending command) and
-``cycle`` (one control cycle). The base class wires them to the lifecycle transitions, ``autostart``,
-SIGINT/SIGTERM (through ``destroy_node``) and the cycle timer, and keeps three promises:
+port, find the devices), ``start_device`` (activate: every command equals the present state, read
+fresh), ``stop_actuators`` (torque / motors off, best effort, never raises), ``close_device``,
+``clear_commands`` (forget every pending command and every state read before) and ``cycle`` (one control
+cycle). The base class wires them to the lifecycle transitions, ``autostart``, SIGINT/SIGTERM (through
+``destroy_node``) and the cycle timer, and keeps four promises:
 
+- Nothing keeps torque it was not commanded now: configure and activate stop every actuator first (a
+  driver killed with SIGKILL may have left a motor torquing), and the cycle and the watchdog run on a steady
+  clock (:meth:`create_steady_timer`), never the ROS clock, so a paused or stopped ``/clock`` cannot hold the
+  watchdog back. Messages are stamped with the ROS clock.
 - Commands are taken only while active. One that arrives while the driver is not active is dropped
-  (counted, logged); activation and deactivation forget every pending command, so nothing moves after an
-  activation until a command arrives after it, and nothing buffered before a deactivation is replayed.
+  (counted, logged); activation and deactivation forget every pending command, and activation also discards
+  every command still queued in the subscription (:meth:`create_command_subscription`: the middleware keeps
+  a history), so nothing moves after an activation until a command arrives after it, and nothing buffered
+  before an activation or a deactivation is replayed.
+- A device that stops answering is reported, never shown as fresh: :meth:`reply_missed` counts the missed
+  replies of each joint in a row (the driver publishes NaN for it from the first); ``missed_replies_limit``
+  in a row is a failure.
 - Every failure stops the actuators and is reported: a bus error (``BUS_ERRORS``: port unplugged,
   nothing acknowledging) from any guarded action, or any other exception escaping a cycle (a dead driver
   would leave the actuators as they are).
@@ -21,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 
 from biped_msgs_py import diagnostics
@@ -36,7 +47,7 @@ class DriverNode(LifecycleNode):
     BUS_ERRORS: tuple[type[BaseException], ...] = (OSError,)
     """Exceptions that mean the bus or port is gone."""
 
-    SEVERE = ("port lost", "cannot open", "internal error")
+    SEVERE = ("port lost", "cannot open", "internal error", "not answering")
     """Faults that leave the driver unable to command anything."""
 
     def __init__(self, name: str, **kwargs) -> None:
@@ -44,8 +55,12 @@ class DriverNode(LifecycleNode):
         self.fault = ""
         self.active = False
         self.failed = False  # a failure is waiting for its lifecycle transition (error processing)
-        self.counts = {"refused": 0, "clamped": 0, "dropped_inactive": 0, "watchdog_trips": 0, "cycles": 0,
-                       "failures": 0}
+        self.counts = {"refused": 0, "clamped": 0, "dropped_inactive": 0, "discarded_at_activation": 0,
+                       "watchdog_trips": 0, "cycles": 0, "failures": 0, "missed_replies": 0}
+        self.missed: dict[str, int] = {}  # joint -> replies missed in a row
+        self.missed_limit = 25
+        self._command_sub = None
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
     # --- hooks ---------------------------------------------------------------------------------
     def open_device(self) -> None:
@@ -71,6 +86,24 @@ class DriverNode(LifecycleNode):
         """One control cycle (only called while active)."""
         raise NotImplementedError
 
+    def create_steady_timer(self, period: float, callback: Callable[[], None]):
+        """A timer on the steady clock (drivers' cycles, watchdogs and diagnostics), whatever ``use_sim_time`` says."""
+        return self.create_timer(period, callback, clock=self._steady)
+
+    def create_command_subscription(self, msg_type, topic: str, callback, qos):
+        """The commands' subscription; whatever it still holds at activation is discarded (never replayed)."""
+        self._command_sub = self.create_subscription(msg_type, topic, callback, qos)
+        self._command_type = msg_type
+        return self._command_sub
+
+    def _discard_queued_commands(self) -> None:
+        sub = self._command_sub
+        if sub is None:
+            return
+        with sub.handle:
+            while sub.handle.take_message(self._command_type, False) is not None:
+                self.counts["discarded_at_activation"] += 1
+
     @property
     def lifecycle_state(self) -> str:
         """Label of the present lifecycle state: ``unconfigured``, ``inactive``, ``active``, ``finalized``, ..."""
@@ -92,16 +125,20 @@ class DriverNode(LifecycleNode):
             self.get_logger().error(self.fault)
             self.close_device()
             return TransitionCallbackReturn.FAILURE
+        self.stop_actuators()  # a motor left torquing (by a killed driver) stops before anything else
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: State) -> TransitionCallbackReturn:
-        """Forget pending commands, start the device; commands are taken from now on.
+        """Actuators stopped, pending and queued commands forgotten, the device started; commands count from now.
 
         A bus error while starting is a failure of the device: error processing, to unconfigured.
         """
+        self.stop_actuators()
         self.clear_commands()
+        self.missed.clear()
         if not self.guard(self.start_device):
             return TransitionCallbackReturn.ERROR
+        self._discard_queued_commands()
         self.active = True
         return super().on_activate(state)
 
@@ -178,6 +215,23 @@ class DriverNode(LifecycleNode):
             self.counts["clamped"] += len(reports)
             self.get_logger().warning("clamped: " + "; ".join(map(str, reports)), throttle_duration_sec=1.0)
         return cmd
+
+    # --- silent devices ---------------------------------------------------------------------------
+    def reply_seen(self, joint: str) -> None:
+        """``joint``'s device answered: its run of missed replies ends."""
+        self.missed[joint] = 0
+
+    def reply_missed(self, joint: str) -> None:
+        """``joint``'s device did not answer; ``missed_limit`` in a row is a failure (error processing)."""
+        self.counts["missed_replies"] += 1
+        self.missed[joint] = self.missed.get(joint, 0) + 1
+        if self.missed[joint] >= self.missed_limit and not self.failed:
+            silent = sorted(j for j, n in self.missed.items() if n >= self.missed_limit)
+            self._failure(f"not answering: {', '.join(silent)} ({self.missed_limit} replies in a row missed)")
+
+    def silent(self) -> list[str]:
+        """Joints whose last reply was missed (published as NaN)."""
+        return sorted(j for j, n in self.missed.items() if n)
 
     # --- failing safe ----------------------------------------------------------------------------
     def guard(self, action: Callable[[], object]) -> bool:

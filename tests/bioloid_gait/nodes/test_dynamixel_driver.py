@@ -87,18 +87,41 @@ def test_watchdog(ros, servos, start_node, action):
     _start(start_node, server, command_timeout=0.3, watchdog_action=action)
     probe = Probe(ros)
     ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0)
-    probe.send(l_knee=1.5)  # a slow move...
+    probe.send(l_knee=1.5, r_knee=0.0, l_hip_pitch=0.0)  # a slow move...
     t_sent = time.monotonic()
-    ros.wait_for(lambda: probe.value("watchdog_trips") == "1", what="watchdog trip")  # ...cut short
+    ros.wait_for(lambda: "l_knee" in (probe.value("watchdog_tripped") or ""), what="watchdog trip")  # ...cut short
     if action == "torque_off":
         assert all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values())
-        probe.send(l_knee=0.2)  # a fresh command brings torque back
+        probe.send(l_knee=0.2)  # a fresh command brings torque back, on that joint
         ros.wait_for(lambda: bus.servos[1].table[Addr.TORQUE_ENABLE] == 1, what="torque back on")
+        assert bus.servos[2].table[Addr.TORQUE_ENABLE] == 0
     else:
         held = bus.servos[1].word(Addr.GOAL_POSITION)
         assert held < rad_to_position(1.5) and abs(held - bus.servos[1].word(Addr.PRESENT_POSITION)) <= 20
         assert bus.servos[1].table[Addr.TORQUE_ENABLE] == 1
     assert time.monotonic() - t_sent >= 0.3
+
+
+def test_the_watchdog_is_armed_at_activation_and_watches_each_joint(ros, servos, start_node):
+    bus, server = servos
+    _start(start_node, server, command_timeout=0.4, watchdog_action="torque_off")
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js, what="joint states")
+    # never commanded since the activation: every servo loses torque
+    ros.wait_for(lambda: all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values()), what="torque off")
+    ros.wait_for(lambda: probe.cmd.get_subscription_count() > 0)
+    # the knees are commanded together once, then only the left knee: the right one is stopped on its own
+    probe.send(l_knee=0.3, r_knee=0.3)
+    ros.wait_for(lambda: bus.servos[1].table[Addr.TORQUE_ENABLE] == 1 and bus.servos[2].table[Addr.TORQUE_ENABLE]
+                 == 1, what="torque back on both knees")
+
+    def left_only() -> bool:
+        probe.send(l_knee=0.3)
+        time.sleep(0.05)
+        return bus.servos[2].table[Addr.TORQUE_ENABLE] == 0
+
+    ros.wait_for(left_only, what="the right knee, left out of the commands, loses torque")
+    assert bus.servos[1].table[Addr.TORQUE_ENABLE] == 1  # the commanded one keeps it
 
 
 def test_missing_servo_is_reported_by_id_and_the_rest_runs(ros, servos, start_node):
@@ -195,17 +218,18 @@ def test_a_new_watchdog_timeout_and_action_take_effect_at_run_time(ros, servos, 
     _start(start_node, server, command_timeout=30.0, watchdog_action="hold")
     probe, params = Probe(ros), node_params("/dynamixel_driver")
     ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
-    assert params.set("command_timeout", 0.2)[0] and params.set("watchdog_action", "torque_off")[0]
+    assert params.set("watchdog_action", "torque_off")[0] and params.set("command_timeout", 0.2)[0]
     assert not params.set("watchdog_action", "explode")[0] and params.get("watchdog_action") == "torque_off"
-    probe.send(l_knee=0.3)
     t = time.monotonic()
-    ros.wait_for(lambda: probe.value("watchdog_trips") == "1", what="the shorter watchdog")
+    ros.wait_for(lambda: all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values()),
+                 what="the shorter watchdog, with the new action")
     assert time.monotonic() - t < 2.0  # 0.2 s, not the 30 s it started with
-    assert all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values())  # the new action
+    ros.wait_for(lambda: int(probe.value("watchdog_trips") or 0) >= 3, what="the trips on /diagnostics")
+    trips = int(probe.value("watchdog_trips"))
     assert params.set("watchdog_action", "hold")[0]
-    probe.send(l_knee=0.3)  # a fresh command re-enables torque...
-    ros.wait_for(lambda: bus.servos[1].table[Addr.TORQUE_ENABLE] == 1, what="torque back on")
-    ros.wait_for(lambda: probe.value("watchdog_trips") == "2", what="second trip")  # ...and the next trip holds
+    probe.send(l_knee=0.3, r_knee=0.0, l_hip_pitch=0.0)  # a fresh command re-enables torque...
+    ros.wait_for(lambda: all(s.table[Addr.TORQUE_ENABLE] == 1 for s in bus.servos.values()), what="torque back on")
+    ros.wait_for(lambda: int(probe.value("watchdog_trips")) >= trips + 3, what="the next trips")  # ...which hold
     assert all(s.table[Addr.TORQUE_ENABLE] == 1 for s in bus.servos.values())
 
 
@@ -221,3 +245,68 @@ def test_the_compliance_settings_are_written_to_every_servo_at_configure(ros, se
         s.table[Addr.RETURN_DELAY] = 0
     assert driver.change("deactivate") and driver.change("cleanup") and driver.change("configure")
     assert all(s.table[Addr.CCW_SLOPE] == 64 and s.word(Addr.PUNCH) == 50 for s in bus.servos.values())
+
+
+def test_at_activation_every_goal_is_the_position_read_then_and_an_unread_servo_stays_limp(ros, servos, start_node,
+                                                                                            lifecycle):
+    bus, server = servos
+    _start(start_node, server, command_timeout=30.0)
+    probe, driver = Probe(ros), lifecycle("/dynamixel_driver")
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
+    probe.send(l_knee=0.5, r_knee=0.5, l_hip_pitch=0.5)
+    ros.wait_for(lambda: abs(probe.js[-1].position[2] - 0.5) < 0.01, what="at 0.5 rad")
+    assert driver.change("deactivate")
+    for s in bus.servos.values():  # moved by hand while limp
+        s.position = 300.0
+    bus.inject(Fault("no_reply", servo_id=3, count=1_000_000))  # the hip no longer answers
+    assert driver.change("activate")
+    for s in (bus.servos[1], bus.servos[2]):  # driven from where they are now, not from before the deactivation
+        assert s.table[Addr.TORQUE_ENABLE] == 1 and s.word(Addr.GOAL_POSITION) == 300
+    assert bus.servos[3].table[Addr.TORQUE_ENABLE] == 0  # not read: never driven
+    ros.wait_for(lambda: any(st.name == "dynamixel_driver: l_hip_pitch" and "not answering" in st.message
+                             and st.level == b"\x02" for a in probe.diag[-2:] for st in a.status),
+                 what="the silent servo named on /diagnostics")
+    assert any(m.name[2] == "l_hip_pitch" and math.isnan(m.position[2]) for m in probe.js[-20:])  # never fresh
+    ros.wait_for(lambda: driver.state() == "unconfigured", what="error processing after the missed replies")
+    assert all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values())
+
+
+def test_a_servo_that_stops_answering_is_nan_from_its_first_missed_read(ros, servos, start_node, lifecycle):
+    bus, server = servos
+    _start(start_node, server, command_timeout=30.0, missed_replies_limit=50)
+    probe, driver = Probe(ros), lifecycle("/dynamixel_driver")
+    ros.wait_for(lambda: probe.js, what="joint states")
+    bus.inject(Fault("no_reply", servo_id=2, count=1_000_000))
+    ros.wait_for(lambda: math.isnan(probe.js[-1].position[1]), what="NaN for the silent servo")
+    assert not math.isnan(probe.js[-1].position[0])  # the others stay fresh
+    ros.wait_for(lambda: probe.value("silent") == "r_knee", what="named on /diagnostics")
+    ros.wait_for(lambda: driver.state() == "unconfigured", what="error processing after 50 passes")
+    ros.wait_for(lambda: any(st.name == "dynamixel_driver" and st.message.startswith("not answering: r_knee")
+                             and st.level == b"\x02" for st in probe.diag[-1].status), what="the reason, as ERROR")
+
+
+def test_recover_clears_a_shutdown_without_driving_and_survives_a_silent_servo(ros, servos, start_node, lifecycle):
+    bus, server = servos
+    _start(start_node, server, command_timeout=30.0, missed_replies_limit=10_000)
+    probe, driver = Probe(ros), lifecycle("/dynamixel_driver")
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
+    bus.servos[3].load = 2.0  # the hip stalls: overload shutdown
+    probe.send(l_hip_pitch=1.0)
+    ros.wait_for(lambda: any(st.name == "dynamixel_driver: l_hip_pitch" and "overload" in st.message
+                             for a in probe.diag[-1:] for st in a.status), what="overload shutdown seen by the driver")
+    bus.servos[3].load = 0.0
+    recover = probe.node.create_client(Trigger, "/dynamixel_driver/recover")
+    bus.inject(Fault("no_reply", servo_id=3, count=1_000_000))  # silent: its READ inside ~/recover times out
+    resp = ros.call(recover, Trigger.Request())
+    assert not resp.success and "l_hip_pitch" in resp.message  # reported; the node lives on
+    bus.faults.clear()
+    resp = ros.call(recover, Trigger.Request())
+    assert resp.success and "activate" in resp.message
+    s = bus.servos[3]
+    assert s.word(Addr.TORQUE_LIMIT) == 1023 and s.table[Addr.TORQUE_ENABLE] == 0  # cleared, not driven
+    start = s.position
+    probe.send(l_hip_pitch=1.0)  # not driven until the next activation: refused whole
+    ros.wait_for(lambda: probe.value("refused") == "1", what="command refused")
+    assert s.table[Addr.TORQUE_ENABLE] == 0 and s.position == start
+    assert driver.change("deactivate") and driver.change("activate")
+    assert s.table[Addr.TORQUE_ENABLE] == 1 and s.word(Addr.GOAL_POSITION) == round(start)  # from where it is

@@ -5,6 +5,9 @@ import pytest
 from lifecycle_msgs.msg import State
 from rclpy.lifecycle import TransitionCallbackReturn
 
+from trajectory_msgs.msg import JointTrajectory
+
+from biped_msgs_py import topics
 from biped_msgs_py.convert import JointVector, to_joint_trajectory
 from biped_msgs_py.driver.driver_node import DriverNode
 from biped_msgs_py.robots import AGH
@@ -59,7 +62,7 @@ def _state(d: FakeDriver) -> int:
 def test_lifecycle_runs_the_hooks_and_only_an_active_driver_cycles(driver):
     driver.tick()
     assert driver.calls == []  # unconfigured: no cycle
-    assert driver.trigger_configure() == TransitionCallbackReturn.SUCCESS and driver.calls == ["open"]
+    assert driver.trigger_configure() == TransitionCallbackReturn.SUCCESS and driver.calls == ["open", "stop"]
     driver.tick()
     assert "cycle" not in driver.calls  # configured but inactive
     driver.trigger_activate()
@@ -161,3 +164,50 @@ def test_the_command_rule(driver):
     assert driver.counts["refused"] == 3
     positions_only = to_joint_trajectory(JointVector(driven, effort=np.zeros(2)))
     assert driver.accept_command(positions_only, AGH, driven, positions_only=True) is None
+
+
+def test_configure_and_activate_stop_every_actuator_before_anything_else(driver):
+    driver.trigger_configure()
+    assert driver.calls == ["open", "stop"]  # a motor a killed driver left torquing stops at once
+    driver.trigger_activate()
+    assert driver.calls[2:] == ["stop", "clear", "start"]
+
+
+def test_commands_queued_before_the_activation_are_discarded_not_replayed(ros, driver):
+    taken = []
+    driver.create_command_subscription(JointTrajectory, topics.JOINT_COMMANDS, taken.append, topics.STATE_QOS)
+    probe = ros.node()
+    seen = []
+    probe.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, seen.append, topics.STATE_QOS)
+    pub = probe.create_publisher(JointTrajectory, topics.JOINT_COMMANDS, topics.STATE_QOS)
+    ros.wait_for(lambda: pub.get_subscription_count() == 2, what="both readers matched")
+    driver.trigger_configure()
+    msg = to_joint_trajectory(JointVector(("l_hip",), effort=np.array([5.0])))
+    for _ in range(3):  # arriving while the driver configures (with autostart: before it spins)
+        pub.publish(msg)
+    ros.wait_for(lambda: len(seen) == 3, what="the commands delivered")
+    ros.wait_for(lambda: driver._command_sub.handle.get_publisher_count() == 1, what="the driver's reader matched")
+    driver.trigger_activate()
+    assert driver.counts["discarded_at_activation"] == 3
+    ros.add(driver)
+    pub.publish(msg)  # one sent after the activation is taken
+    ros.wait_for(lambda: len(taken) == 1, what="the fresh command")
+    ros.executor.remove_node(driver)
+    ros.nodes.remove(driver)
+
+
+def test_a_device_that_stops_answering_fails_after_the_limit_and_an_answer_resets_the_count(driver):
+    driver.trigger_configure()
+    driver.trigger_activate()
+    driver.missed_limit = 3
+    driver.reply_missed("l_hip")
+    driver.reply_missed("l_hip")
+    driver.reply_seen("l_hip")  # it answered: the run of misses ends
+    driver.reply_missed("l_hip")
+    driver.reply_missed("l_hip")
+    assert driver.active and driver.silent() == ["l_hip"]
+    driver.reply_missed("l_hip")
+    assert not driver.active and driver.fault.startswith("not answering: l_hip")
+    driver.tick()
+    assert driver.lifecycle_state == "unconfigured"
+    assert driver.driver_level(True, False) == b"\x02"  # ERROR
