@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from lifecycle_msgs.msg import State
 from rclpy.lifecycle import TransitionCallbackReturn
-
 from trajectory_msgs.msg import JointTrajectory
 
 from biped_msgs_py import topics
