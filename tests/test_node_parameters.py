@@ -63,6 +63,8 @@ BEHAVIOUR = {  # (node, settable parameter) -> the test that shows it takes effe
         "agh_biped_control/nodes/test_ddpg_agent.py::test_a_new_stale_timeout_takes_effect_at_run_time",
     **{("gyems_driver", p): "agh_biped_control/nodes/test_gyems_driver.py::"
        "test_a_lowered_max_current_and_a_new_command_timeout_take_effect" for p in ("max_current", "command_timeout")},
+    **{("gyems_driver", p): "agh_biped_control/nodes/test_gyems_driver.py::"
+       "test_a_new_max_velocity_and_watchdog_action_take_effect" for p in ("max_velocity", "watchdog_action")},
     ("ismpc_planner", "odom_timeout"):
         "agh_biped_control/nodes/test_ismpc_planner.py::test_a_new_odom_timeout_takes_effect_at_run_time",
     **{("mrac_controller", p): _MRAC for p in ("controller", "variant", "gamma", "feedforward", "gamma_ff",

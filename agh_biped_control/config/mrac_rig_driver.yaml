@@ -10,8 +10,10 @@
 # which at real time leaves the 1 kHz design of the thesis (socketcan) 10-20 ms of latency, and MRAC diverges
 # (measured: its model-following error passes 0.5 rad within half a second; a PD with gains cut for the latency
 # hunts too). At 0.2 the same bus gives 400-500 cycles a simulated second, the nodes on sim time see what a
-# socketcan bus would give them, and MRAC tracks as on the direct path. The driver's and the motors' watchdogs
-# keep wall time.
+# socketcan bus would give them, and MRAC tracks as on the direct path. The driver's cycle, its watchdog and the
+# motors' watchdogs keep wall time (steady clock), whatever use_sim_time says: its rate is 80 Hz of wall time, 400
+# cycles a simulated second. Asked for more than the bus holds, the cycle overruns its timer back to back and the
+# commands' callbacks starve: the driver's watchdog then trips (seen at rate 400 wall Hz, every 0.3 s).
 duration_s: 30
 grace_s: 5
 nodes:
@@ -24,7 +26,7 @@ nodes:
     parameters: [package://agh_biped_control/config/agh_motors.yaml]
     # python-can's slcan waits up to its port timeout (default 1 ms) for each byte it polls, and the driver
     # polls for late replies before each request: 0.1 ms makes a cycle 5 ms instead of 13 (wall)
-    overrides: {interface: slcan, channel: "{output_dir}/dev/can", reply_timeout: 0.02, rate: 400.0,
+    overrides: {interface: slcan, channel: "{output_dir}/dev/can", reply_timeout: 0.02, rate: 80.0,
                 interface_options: "sleep_after_open=0.05,timeout=0.0001"}
     wait_for: "{output_dir}/dev/can"
     required: true

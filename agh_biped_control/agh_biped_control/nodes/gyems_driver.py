@@ -1,19 +1,28 @@
 """Node ``gyems_driver``: the AGH biped's four X8 Pro motors on CAN behind ``/joint_commands`` / ``/joint_states``.
 
-Lifecycle node (``autostart`` configures and activates it): configure opens the CAN interface and
-reads every motor's status (a missing motor is reported by id), activate reads the absolute angles
-(and arms the V3 motor watchdog), deactivate and shutdown (and SIGINT/SIGTERM) switch the motors off
-(0x80). Each cycle a motor with a fresh command gets it once (0xA1 torque from ``effort`` in N m at the
-joint, or 0xA4 position from ``positions`` with ``velocities`` as max speeds; the motor keeps it until
-the next), every other motor a 0x9C read; the replies give ``/joint_states``. A command is never sent
-twice, except after a frame that got no reply, so only the controller's own commands feed the V3
-motors' watchdog. One 0x9A status per cycle (round robin) feeds ``/diagnostics``. Watchdog: without a
-fresh command for ``command_timeout`` the motors are switched off; a new ``command_timeout`` also
-re-arms the V3 motors' watchdog (at twice the value) in the next cycle.
+Lifecycle node (``autostart`` configures and activates it): configure opens the CAN interface, reads
+every motor's status (a missing motor is reported by id) and switches every motor off; activate switches
+them off again, reads the absolute angles (and arms the V3 motor watchdog); deactivate and shutdown (and
+SIGINT/SIGTERM) switch the motors off (0x80). Each cycle a motor with a fresh command gets it once (0xA1
+torque from ``effort`` in N m at the joint, current clipped to ``max_current``; or 0xA4 position from
+``positions`` with ``velocities`` as max speeds, at most ``max_velocity`` and never 0, which the motor
+takes as "no limit"; the motor keeps it until the next), every other motor a 0x9C read; the replies give
+``/joint_states``. A command is never sent twice, except after a frame that got no reply, so only the
+controller's own commands feed the V3 motors' watchdog. One 0x9A status per cycle (round robin) feeds
+``/diagnostics``.
+
+Safety, on a steady clock whatever ``use_sim_time`` says: the watchdog is per joint and armed at
+activation; a joint without a fresh command for ``command_timeout`` is switched off (or held where it is,
+``watchdog_action``) whatever the other joints get; a new ``command_timeout`` also re-arms the V3 motors'
+watchdog (at twice the value) in the next cycle. The position frames carry no current limit, so a motor in
+position mode whose reply shows more than ``max_current`` is switched off and reported. A motor that does
+not answer is published as NaN from its first missed reply, named on ``/diagnostics``, and
+``missed_replies_limit`` cycles in a row are a failure (motors off, error processing).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -28,7 +37,7 @@ from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.buses.gyems_protocol import FrameError
 from biped_msgs_py.convert import JointVector, to_joint_state
 from biped_msgs_py.driver.driver_node import DriverNode
-from biped_msgs_py.driver.watchdog import CommandWatchdog
+from biped_msgs_py.driver.watchdog import JointWatchdog
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.robots import AGH
 from biped_msgs_py.spin import spin_node
@@ -47,7 +56,15 @@ class GyemsDriverConfig:
     protocol: str = param("v3", "Motor firmware generation", read_only=True, choices=("v2", "v3"))
     rate: float = param(500.0, "Cycle rate, Hz", 1.0, 2000.0, read_only=True)
     reply_timeout: float = param(0.005, "Timeout of one reply, s", 0.0005, 1.0, read_only=True)
-    command_timeout: float = param(0.1, "Watchdog: longest silence on /joint_commands, s", 0.005, 60.0)
+    command_timeout: float = param(0.1, "Watchdog: longest silence of one joint's commands, s", 0.005, 60.0)
+    watchdog_action: str = param("torque_off", "What the watchdog does to a joint: motor off (0x80), or hold its "
+                                               "present angle (0xA4 at max_velocity; a V3 motor's own watchdog ends "
+                                               "it after 2 x command_timeout)", choices=("torque_off", "hold"))
+    missed_replies_limit: int = param(25, "Cycles in a row a motor may leave unanswered before the driver fails "
+                                          "(motors off, error processing)", 1, 100_000,
+                                      read_only=True)
+    max_velocity: float = param(2.0, "Speed limit of every position move at the joint, rad/s (a command's own "
+                                     "velocities may only lower it)", 0.01, 25.0)
     autostart: bool = param(True, "Configure and activate at start", read_only=True)
     joint_names: tuple[str, ...] = param(list(AGH.joint_names), "Joint of each motor", read_only=True)
     motor_ids: tuple[int, ...] = param(list(AGH.bus_ids), "CAN id (1..32) of each motor", read_only=True)
@@ -59,7 +76,8 @@ class GyemsDriverConfig:
     directions: tuple[int, ...] = param(list(AGH.bus_directions), "+1 or -1 per motor (mounting)", read_only=True)
     offsets: tuple[float, ...] = param([0.0, 0.0, 0.0, 0.0], "Joint angle at output angle 0 per motor, rad",
                                        read_only=True)
-    max_current: float = param(20.0, "Largest phase current commanded, A", 0.1, 33.0)
+    max_current: float = param(20.0, "Largest phase current, A: clips torque commands; a position move whose "
+                                     "reply shows more is switched off", 0.1, 33.0)
 
     def motors(self) -> list[MotorConfig]:
         """One :class:`MotorConfig` per joint (raises ``ValueError`` for lists that do not match)."""
@@ -87,18 +105,21 @@ class GyemsDriver(DriverNode):
         p = self.params.config
         self.configs = p.motors()
         self.bus_factory = bus_factory or self._open_bus
-        self.watchdog = CommandWatchdog(p.command_timeout)
+        self.watchdog = JointWatchdog(p.command_timeout)
+        self.missed_limit = p.missed_replies_limit
         self.chain: GyemsChain | None = None
         self.present: list[str] = []
         self.pending: dict[str, tuple[str, float, float]] = {}  # fresh commands not yet sent, per joint
+        self.mode: dict[str, str] = {}  # what each motor was last told: off, effort, position
         self._rearm = False
         self.counts["motor_timeouts"] = 0
+        self.counts["current_limit_trips"] = 0
         self._rr = 0
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, topics.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
-        self.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
-        self.create_timer(1.0 / p.rate, self.tick)
-        self.create_timer(1.0, self._diagnostics)
+        self.create_command_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
+        self.create_steady_timer(1.0 / p.rate, self.tick)
+        self.create_steady_timer(1.0, self._diagnostics)
         self.autostart(p.autostart)
 
     @property
@@ -127,16 +148,17 @@ class GyemsDriver(DriverNode):
             self.get_logger().error(self.fault)
 
     def start_device(self) -> None:
-        """Read absolute angles; arm the V3 motor watchdog at twice the command timeout."""
+        """Read absolute angles (fresh); arm the V3 motor watchdog at twice the command timeout, and ours."""
         self.chain.start(self.present, self._motor_watchdog_ms())
-        self.watchdog.reset()
+        self.watchdog.arm(self.present, time.monotonic())
 
     def _motor_watchdog_ms(self) -> int:
         return round(2000 * self.cfg.command_timeout) if self.cfg.protocol == "v3" else 0
 
     def clear_commands(self) -> None:
-        """Forget every command not yet sent."""
+        """Forget every command not yet sent; nothing is watched until the next activation."""
         self.pending.clear()
+        self.watchdog.disarm()
 
     def stop_actuators(self) -> None:
         """Motors off (see :meth:`_off`)."""
@@ -151,15 +173,21 @@ class GyemsDriver(DriverNode):
                 pass
             self.chain = None
 
-    def _off(self) -> None:
-        """Motors off; a motor that does not confirm gets a second try and is reported."""
+    def _off(self, joints: list[str] | None = None) -> None:
+        """Motors off (``joints``, default every present one).
+
+        A motor that does not confirm gets a second try and is reported.
+        """
         if self.chain is None:
             return
+        joints = list(self.present) if joints is None else joints
+        for joint in joints:
+            self.mode[joint] = "off"
         try:
-            failed = self.chain.off(self.present)
+            failed = self.chain.off(joints)
             failed = self.chain.off(failed) if failed else []
         except Exception:  # noqa: BLE001 - best effort while failing safe
-            failed = list(self.present)
+            failed = list(joints)
         for joint in failed:
             self.chain.state[joint].timeouts += 1
             self.counts["motor_timeouts"] += 1
@@ -181,19 +209,53 @@ class GyemsDriver(DriverNode):
             if cmd.effort is not None:
                 self.pending[name] = ("effort", float(cmd.effort[i]), 0.0)
             else:
-                speed = float(cmd.velocity[i]) if cmd.velocity is not None else AGH.velocity_limit[AGH.index[name]]
+                speed = self.cfg.max_velocity if cmd.velocity is None else min(float(cmd.velocity[i]),
+                                                                                self.cfg.max_velocity)
                 self.pending[name] = ("position", float(cmd.position[i]), speed)
-        self.watchdog.feed(time.monotonic())
+        self.watchdog.feed(cmd.names, time.monotonic())
+
+    def _watchdog(self) -> None:
+        expired = self.watchdog.check(time.monotonic())
+        if not expired:
+            return
+        self.counts["watchdog_trips"] += len(expired)
+        for joint in expired:
+            self.pending.pop(joint, None)
+        hold = self.cfg.watchdog_action == "hold"
+        held = [j for j in expired if hold and math.isfinite(self.chain.state[j].position)]
+        for joint in held:  # served by the motor's own position loop, at the speed limit
+            self.pending[joint] = ("position", self.chain.state[joint].position, self.cfg.max_velocity)
+        off = [j for j in expired if j not in held]
+        if off:
+            self._off(off)
+        self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: {', '.join(expired)} "
+                                  f"{'held' if held else 'off'}")
+
+    def _stale(self, joint: str) -> None:
+        """No (valid) reply: the joint is NaN until the next one; too many in a row is a failure."""
+        st = self.chain.state[joint]
+        st.timeouts += 1
+        st.position = st.velocity = st.effort = math.nan
+        self.counts["motor_timeouts"] += 1
+        self.reply_missed(joint)
+
+    def _check_current(self, joint: str) -> None:
+        st = self.chain.state[joint]
+        if self.mode.get(joint) == "position" and abs(st.effort) > self._effort_limit(joint):
+            self.counts["current_limit_trips"] += 1
+            self._off([joint])
+            self.get_logger().error(f"{joint}: position move above max_current {self.cfg.max_current:g} A: motor "
+                                    "off until its next command", throttle_duration_sec=1.0)
+
+    def _effort_limit(self, joint: str) -> float:
+        m = self.chain.motors[joint]
+        return self.cfg.max_current * m.torque_constant * m.belt_ratio
 
     def cycle(self) -> None:
         """Watchdog, each fresh command once (a read for the other motors), one status read, /joint_states."""
         if self.chain is None:
             return
-        if self.watchdog.check(time.monotonic()):
-            self.counts["watchdog_trips"] += 1
-            self.pending.clear()
-            self._off()
-            self.get_logger().warning(f"no command for {self.watchdog.timeout:g} s: motors off")
+        self._watchdog()
         if self._rearm:
             try:
                 self.chain.arm_watchdog(self.present, self._motor_watchdog_ms())
@@ -210,11 +272,16 @@ class GyemsDriver(DriverNode):
                 else:
                     self.chain.read(joint)
                 self.pending.pop(joint, None)  # sent: the motor keeps it until the next command
+                if kind != "read":
+                    self.mode[joint] = kind
+                self.reply_seen(joint)
+                self._check_current(joint)
             except (TimeoutError, FrameError):
-                self.chain.state[joint].timeouts += 1
-                self.counts["motor_timeouts"] += 1
+                self._stale(joint)
             except self.BUS_ERRORS as exc:
                 self.bus_failed(exc)
+                return
+            if self.failed:
                 return
         if self.present:
             joint = self.present[self._rr % len(self.present)]
@@ -237,20 +304,25 @@ class GyemsDriver(DriverNode):
         for c in self.configs:
             s = self.chain.state[c.joint] if self.chain else None
             missing = c.joint not in self.present
+            silent = self.missed.get(c.joint, 0)
             errors = list(s.status.errors) if s and s.status else []
-            level = diagnostics.ERROR if missing or errors else \
+            level = diagnostics.ERROR if missing or silent or errors else \
                 diagnostics.WARN if s and s.timeouts else diagnostics.OK
-            msg = "not answering" if missing else ", ".join(errors) or "ok"
+            msg = "not answering" if missing else f"not answering ({silent} cycles in a row)" if silent else \
+                ", ".join(errors) or "ok"
             statuses.append(diagnostics.status(
                 f"gyems_driver: {c.joint}", level, msg,
                 {"motor_id": c.motor_id, "temperature_c": s.temperature if s else float("nan"),
                  "voltage_v": s.status.voltage if s and s.status else float("nan"), "errors": ",".join(errors),
                  "timeouts": s.timeouts if s else 0}, hardware_id=f"x8pro/{c.motor_id}"))
         bus = dict(self.chain.stats) if self.chain else {}
-        level = self.driver_level(self.chain is not None, bool(self.counts["refused"] or self.watchdog.tripped))
+        silent = self.silent()
+        level = self.driver_level(self.chain is not None,
+                                  bool(self.counts["refused"] or self.watchdog.tripped or silent))
         statuses.append(diagnostics.status("gyems_driver", level, self.fault or "ok",
                                            {**self.counts, **bus, "active": self.active, "state": self.lifecycle_state,
-                                            "watchdog_tripped": self.watchdog.tripped},
+                                            "watchdog_tripped": ",".join(sorted(self.watchdog.tripped)),
+                                            "silent": ",".join(silent)},
                                            hardware_id=f"{self.cfg.interface}:{self.cfg.channel}"))
         self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), *statuses))
 

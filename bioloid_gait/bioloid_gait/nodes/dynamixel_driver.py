@@ -63,7 +63,8 @@ class DynamixelDriverConfig:
     status_return_level: int = param(1, "The servos' status return level (0, 1, 2)", 0, 2, read_only=True)
     command_timeout: float = param(0.5, "Watchdog: longest silence of one joint's commands in s", 0.01, 60.0)
     missed_replies_limit: int = param(25, "Passes in a row a servo may leave unanswered before the driver fails "
-                                          "(torque off, error processing)", 1, 10_000)
+                                          "(torque off, error processing)", 1, 10_000,
+                                      read_only=True)
     watchdog_action: str = param("hold", "What the watchdog does", choices=("hold", "torque_off"))
     autostart: bool = param(True, "Configure and activate at start (no lifecycle CLI needed)", read_only=True)
     compliance_margin: int = param(1, "AX-12A compliance margin written to every servo at configure, position units "
@@ -130,7 +131,6 @@ class DynamixelDriver(DriverNode):
 
     def _on_config(self, old: DynamixelDriverConfig, new: DynamixelDriverConfig) -> None:
         self.watchdog.timeout = new.command_timeout  # the present silence is measured against it from now
-        self.missed_limit = new.missed_replies_limit
 
     # --- driver hooks (DriverNode wires them to the lifecycle and fails safe) -------------------
     def open_device(self) -> None:

@@ -115,8 +115,11 @@ class GyemsProtocol:
         return _frame(Cmd.SPEED, bytes(3) + struct.pack("<i", round(speed_dps * 100.0)))
 
     def position(self, angle_deg: float, max_speed_dps: float) -> bytes:
-        """0xA4 position command: angle in deg (0.01 deg units), max speed in deg/s (u16)."""
-        return _frame(Cmd.POSITION, bytes(1) + struct.pack("<Hi", max(0, min(65535, round(max_speed_dps))),
+        """0xA4 position command: angle in deg (0.01 deg units), max speed in deg/s (u16, 1..65535).
+
+        A max speed of 0 means "no speed limit" to the motor; a speed that would round to 0 is sent as 1 deg/s.
+        """
+        return _frame(Cmd.POSITION, bytes(1) + struct.pack("<Hi", max(1, min(65535, round(abs(max_speed_dps)))),
                                                             round(angle_deg * 100.0)))
 
     def watchdog(self, timeout_ms: int) -> bytes:

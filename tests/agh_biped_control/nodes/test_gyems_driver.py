@@ -66,7 +66,8 @@ def test_effort_and_position_commands_watchdog_and_off_on_sigint(ros, adapter, s
     probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip", "l_hip_pitch"), effort=[1.0, 1.0])))
     ros.wait_for(lambda: probe.value("refused") == "2", what="refusals")
     # silence: the watchdog switches the motors off
-    ros.wait_for(lambda: probe.value("watchdog_trips") == "1", what="watchdog")
+    ros.wait_for(lambda: {"l_hip", "r_hip"} <= set((probe.value("watchdog_tripped") or "").split(",")),
+                 what="watchdog")
     assert all(m.mode == "off" for m in motors.motors.values())
     def commanded_again() -> bool:  # a controller's stream, so the 0.5 s watchdog does not trip once more
         probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[1.0])))
@@ -197,3 +198,90 @@ def test_a_lost_adapter_is_a_lifecycle_transition_and_configure_activate_recover
                      what="diagnostics OK again")
     finally:
         second.close()
+
+
+def test_a_motor_left_torquing_is_stopped_at_configure(ros, adapter, start_node, lifecycle):
+    motors, _, _ = adapter
+    for m in motors.motors.values():  # a driver killed with SIGKILL left them torquing (the V2 has no watchdog)
+        m.mode, m.target = "torque", 1.0
+    _start(start_node, adapter, command_timeout=30.0, autostart=False)
+    driver = lifecycle("/gyems_driver")
+    assert driver.change("configure")
+    assert all(m.mode == "off" for m in motors.motors.values())
+
+
+def test_a_joint_left_out_of_later_commands_is_stopped_while_the_others_go_on(ros, adapter, start_node):
+    motors, _, _ = adapter
+    _start(start_node, adapter, command_timeout=0.3)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip", "r_hip"), effort=[2.6, 2.6])))
+    ros.wait_for(lambda: motors.motors[1].mode == "torque" and motors.motors[3].mode == "torque", what="torque mode")
+
+    def only_l_hip() -> bool:  # a controller that stopped commanding r_hip
+        probe.cmd.publish(_effort("l_hip", 2.6))
+        time.sleep(0.02)
+        return motors.motors[3].mode == "off"
+
+    ros.wait_for(only_l_hip, what="r_hip stopped by its own watchdog")
+    assert motors.motors[1].mode == "torque"
+
+
+def test_the_watchdog_runs_on_a_steady_clock_when_the_ros_clock_stands_still(ros, adapter, start_node):
+    motors, _, _ = adapter
+    _start(start_node, adapter, command_timeout=0.3, use_sim_time="true")  # no /clock: ROS time stands at 0
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver cycling")
+    probe.cmd.publish(_effort("l_hip", 2.6))
+    ros.wait_for(lambda: motors.motors[1].mode == "torque", what="torque mode")
+    t = time.monotonic()
+    ros.wait_for(lambda: motors.motors[1].mode == "off", what="the watchdog trips without /clock")
+    assert time.monotonic() - t < 3.0
+    assert probe.js[-1].header.stamp.sec == 0  # stamped with the ROS clock, which stands still
+
+
+def test_a_position_move_is_always_speed_limited_and_current_limited(ros, adapter, start_node):
+    motors, _, version = adapter
+    _start(start_node, adapter, command_timeout=30.0, max_velocity=1.0, max_current=0.1)
+    probe = Probe(ros)
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
+    gear = 9.0 if version == "v2" else 1.0
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), position=[0.0], velocity=[0.0])))
+    ros.wait_for(lambda: motors.motors[1].mode == "position", what="position mode")
+    assert motors.motors[1].max_speed == pytest.approx(math.radians(1.0 / gear), rel=0.01)  # 1 dps, never "no limit"
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_knee",), position=[1.5])))  # no speed given
+    ros.wait_for(lambda: motors.motors[2].mode == "position", what="position mode")
+    assert motors.motors[2].max_speed == pytest.approx(1.0, rel=0.02)  # max_velocity, rad/s at the joint
+    # the start of that move needs more than 0.1 A: the motor is switched off and it is reported
+    ros.wait_for(lambda: motors.motors[2].mode == "off" and int(probe.value("current_limit_trips") or 0) >= 1,
+                 what="a position move above max_current switched off")
+
+
+def test_a_motor_that_stops_answering_is_nan_and_then_a_failure(ros, adapter, start_node, lifecycle):
+    motors, _, _ = adapter
+    _start(start_node, adapter, command_timeout=30.0, missed_replies_limit=40)
+    probe, driver = Probe(ros), lifecycle("/gyems_driver")
+    ros.wait_for(lambda: probe.js, what="joint states")
+    motors.inject(Fault("no_reply", motor_id=2, count=1_000_000))
+    ros.wait_for(lambda: math.isnan(probe.js[-1].position[1]), what="NaN for the silent motor")
+    assert not math.isnan(probe.js[-1].position[0])
+    ros.wait_for(lambda: driver.state() == "unconfigured", what="error processing")
+    ros.wait_for(lambda: any(st.name == "gyems_driver" and st.message.startswith("not answering: l_knee")
+                             for a in probe.diag[-1:] for st in a.status), what="the silent motor named")
+    assert all(m.mode == "off" for m in motors.motors.values())
+
+
+def test_a_new_max_velocity_and_watchdog_action_take_effect(ros, adapter, start_node, node_params):
+    motors, _, _ = adapter
+    _start(start_node, adapter, command_timeout=30.0, max_velocity=2.0, watchdog_action="torque_off")
+    probe, params = Probe(ros), node_params("/gyems_driver")
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
+    assert params.set("max_velocity", 0.5)[0] and not params.set("max_velocity", 0.0)[0]
+    probe.cmd.publish(to_joint_trajectory(JointVector(("l_knee",), position=[0.3], velocity=[3.0])))
+    ros.wait_for(lambda: motors.motors[2].mode == "position", what="position mode")
+    assert motors.motors[2].max_speed == pytest.approx(0.5, rel=0.02)  # the command's 3 rad/s, cut to the new limit
+    assert params.set("watchdog_action", "hold")[0] and params.set("command_timeout", 0.2)[0]
+    probe.cmd.publish(_effort("l_hip", 2.6))
+    ros.wait_for(lambda: motors.motors[1].mode == "torque", what="torque mode")
+    ros.wait_for(lambda: motors.motors[1].mode == "position", what="the watchdog holds l_hip where it is")
+    assert motors.motors[1].max_speed == pytest.approx(0.5, rel=0.02)  # the angle it was at, at the new limit

@@ -23,6 +23,12 @@ def test_v3_absolute_position_command_example():
     assert V3.position(360.0, 500.0) == bytes.fromhex("A4 00 F4 01 A0 8C 00 00")
 
 
+@pytest.mark.parametrize("speed", [0.0, 0.3, -0.2])
+def test_a_position_move_is_never_sent_without_a_speed_limit(speed):
+    # a max speed of 0 in Data[2..3] means "no limit" to the motor: the slowest limit it knows is 1 dps
+    assert V3.position(10.0, speed)[2:4] == b"\x01\x00" and V2.position(10.0, speed)[2:4] == b"\x01\x00"
+
+
 def test_v2_speed_run_and_stop_examples():
     # V2.35, the samples sent to motor 1 (id 0x141): speed closed loop at 90 dps (0x2328 = 9000 = 90.00 dps),
     # stop and run
