@@ -11,7 +11,6 @@ the graph) and the single-process ``train_gait`` tool (:class:`~bioloid_gait.cou
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
@@ -22,6 +21,7 @@ import yaml
 from bioloid_gait.course.judge import TrialResult
 from bioloid_gait.fnac.learner import FNAC, paper_reward
 from bioloid_gait.gait.sinusoid import PARAM_BOX, GaitParams
+from biped_msgs_py.durable import append_line, read_jsonl, repair_jsonl
 
 __all__ = ["FnacLoop", "append_record", "best_yaml", "load_records"]
 
@@ -31,23 +31,12 @@ HI = np.array([v[1] for v in PARAM_BOX.values()])
 
 def append_record(path: Path, record: dict) -> None:
     """Append one JSON line and make it durable (flush + fsync) before returning."""
-    with open(path, "a", encoding="utf-8") as f:
-        f.write(json.dumps(record) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
+    append_line(path, json.dumps(record))
 
 
 def load_records(path: Path) -> list[dict]:
-    """The complete records of a trial log (a torn last line from a kill is ignored)."""
-    if not Path(path).exists():
-        return []
-    out = []
-    for line in Path(path).read_text(encoding="utf-8").splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            break
-    return out
+    """The complete records of a trial log (a torn last line from a kill is not one)."""
+    return read_jsonl(path)[0]
 
 
 def best_yaml(params: GaitParams, travel_time: float) -> str:
@@ -76,17 +65,23 @@ class FnacLoop:
         See :class:`~bioloid_gait.fnac.learner.FNAC`.
     t_max
         Trial time limit in s (for the paper's reward).
+    log
+        Where a repair of the log is reported.
     """
 
     def __init__(self, evaluate: Callable[[GaitParams, int], TrialResult], log_path: Path, *,
                  start: GaitParams | None = None, start_std: float = 0.08, warm_trials: int = 20, seed: int = 0,
-                 epsilon: float = 0.1, batch: int = 20, alpha: float = 3.0, t_max: float = 60.0) -> None:
+                 epsilon: float = 0.1, batch: int = 20, alpha: float = 3.0, t_max: float = 60.0,
+                 log: Callable[[str], None] | None = print) -> None:
         self.evaluate = evaluate
         self.log_path = Path(log_path)
         mean = start.as_vector() if start is not None else (LO + HI) / 2
         self.fnac = FNAC(LO, HI, mean=mean, std=start_std, epsilon=epsilon, batch=batch, alpha=alpha,
                          warm_trials=warm_trials, seed=seed)
         self.t_max = t_max
+        self.repaired_bytes = repair_jsonl(self.log_path)  # a torn tail goes before anything is appended after it
+        if self.repaired_bytes and log:
+            log(f"{self.log_path}: cut a torn last line ({self.repaired_bytes} bytes) left by a kill")
         self.records = load_records(self.log_path)
         for r in self.records:
             self.fnac.u.append(self.fnac.to_unit(np.array(r["p"])))

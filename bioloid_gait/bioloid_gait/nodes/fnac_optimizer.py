@@ -41,6 +41,7 @@ from bioloid_gait.fnac.trial_loop import FnacLoop, best_yaml
 from bioloid_gait.gait.sinusoid import GaitParams
 from biped_msgs_py import topics
 from biped_msgs_py.diagnostics import values_of
+from biped_msgs_py.durable import write_atomic
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.resources import resolve_path
 from biped_msgs_py.spin import spin_node
@@ -112,7 +113,8 @@ class FnacOptimizer(Node):
             start = GaitParams(**doc["gait_generator"]["ros__parameters"])
         self.log_path = Path(p.log_path)
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self.loop = FnacLoop(self.evaluate, self.log_path, start=start, warm_trials=p.warm_trials, seed=p.seed)
+        self.loop = FnacLoop(self.evaluate, self.log_path, start=start, warm_trials=p.warm_trials, seed=p.seed,
+                             log=self.get_logger().warning)
         self._stop = threading.Event()
         self.worker = threading.Thread(target=self._work, daemon=True)
         self.worker.start()
@@ -240,7 +242,7 @@ class FnacOptimizer(Node):
         best = self.loop.best
         out = Path(self.cfg.output_yaml) if self.cfg.output_yaml else self.log_path.with_name("best.yaml")
         if best is not None:
-            out.write_text(best_yaml(GaitParams(**best["params"]), best["travel_time_s"]))
+            write_atomic(out, best_yaml(GaitParams(**best["params"]), best["travel_time_s"]))
             self.get_logger().info(f"done: best {best['travel_time_s']:.3f} s -> {out}")
         if self.cfg.exit_when_done:
             self._exit()

@@ -18,6 +18,7 @@ import yaml
 from bioloid_gait.course.judge import TrialResult
 from bioloid_gait.fnac.trial_loop import FnacLoop, best_yaml
 from bioloid_gait.gait.sinusoid import GaitParams
+from biped_msgs_py.durable import write_atomic
 
 __all__ = ["main"]
 
@@ -60,7 +61,7 @@ def main(args: list[str] | None = None) -> None:
     if best is None:
         print("no trial completed the course")
         return
-    out.write_text(best_yaml(GaitParams(**best["params"]), best["travel_time_s"]))
+    write_atomic(out, best_yaml(GaitParams(**best["params"]), best["travel_time_s"]))
     print(f"best: {best['travel_time_s']:.3f} s (trial {best['trial'] + 1}) -> {out}")
     print(json.dumps({"best_travel_time_s": best["travel_time_s"], "trials": len(loop.records),
                       "completed": sum(r["completed"] for r in loop.records),

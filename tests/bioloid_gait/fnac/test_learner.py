@@ -1,4 +1,3 @@
-import json
 
 import numpy as np
 import pytest
@@ -90,12 +89,13 @@ def test_resume_after_an_interruption_reproduces_the_uninterrupted_run(tmp_path)
     FnacLoop(synthetic, part, seed=4, warm_trials=10, batch=10).run(17, progress=None)
     with open(part, "a") as f:
         f.write('{"trial": 17, "p": [0.0')  # a kill in the middle of writing: a torn line
-    resumed = FnacLoop(synthetic, part, seed=4, warm_trials=10, batch=10)
-    assert len(resumed.records) == 17
-    resumed.records = resumed.records  # the log's records, rebuilt into D
-    part.write_text("".join(json.dumps(r) + "\n" for r in resumed.records))
-    resumed.run(45, progress=None)
+    said = []
+    resumed = FnacLoop(synthetic, part, seed=4, warm_trials=10, batch=10, log=said.append)
+    assert len(resumed.records) == 17 and resumed.repaired_bytes == len('{"trial": 17, "p": [0.0')
+    assert len(said) == 1 and "torn" in said[0]  # the repair is reported
+    resumed.run(45, progress=None)  # appends after the cut, not after the torn line
     again = load_records(part)
+    assert len(again) == 45
     assert [r["p"] for r in again] == [r["p"] for r in full]
     assert [r["policy_mean"] for r in again] == [r["policy_mean"] for r in full]
     assert sum(r["updated"] for r in again) == 4  # after the 10 warm trials, then every 10

@@ -9,13 +9,13 @@ temporary file and renamed, so a kill never leaves a torn checkpoint) and comes 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
 from agh_biped_control.learning.rl.mlp import MLP, Adam
 from agh_biped_control.learning.rl.replay import ReplayBuffer
+from biped_msgs_py.durable import write_atomic_with
 
 __all__ = ["OffPolicyAgent", "load_actor"]
 
@@ -172,13 +172,7 @@ class OffPolicyAgent:
         meta = {"algo": self.name, "obs_dim": self.obs_dim, "act_dim": self.act_dim, "hidden": list(self.hidden),
                 "updates": self.updates, "rng": self.rng.bit_generator.state, "extra": extra or {}}
         arrays["meta"] = np.array(json.dumps(meta))
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        with open(tmp, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        write_atomic_with(path, lambda f: np.savez(f, **arrays))
 
     def load(self, path: str | Path) -> dict:
         """Restore :meth:`save`'s state; returns its ``extra``. Refuses a different algorithm or layout."""
@@ -206,7 +200,7 @@ class OffPolicyAgent:
         """Write the policy only: weights, sizes and the observation/action ``layout``."""
         arrays = {f"p{i}": p for i, p in enumerate(self.actor.params)}
         arrays["meta"] = np.array(json.dumps({"sizes": list(self.actor.sizes), "algo": self.name, **layout}))
-        np.savez(Path(path), **arrays)
+        write_atomic_with(path, lambda f: np.savez(f, **arrays))  # a kill leaves the old actor or the new one
 
 
 def load_actor(path: str | Path) -> tuple[MLP, dict]:

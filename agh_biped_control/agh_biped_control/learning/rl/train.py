@@ -14,6 +14,7 @@ with single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``).
 from __future__ import annotations
 
 import csv
+import io
 import json
 import time
 from dataclasses import asdict, dataclass, fields
@@ -27,6 +28,7 @@ from agh_biped_control.learning.rl.replay import GaussianNoise, OUNoise
 from agh_biped_control.learning.rl.td3 import TD3
 from agh_biped_control.learning.simbicon import Simbicon
 from agh_biped_control.learning.walker_env import RewardWeights, WalkerEnv
+from biped_msgs_py.durable import write_atomic
 
 __all__ = ["TrainConfig", "Trainer", "evaluate"]
 
@@ -163,12 +165,31 @@ class Trainer:
             self.steps, self.episodes, self.wall = extra["steps"], extra["episodes"], extra["wall"]
             self.first_full, self.best = extra["first_full"], tuple(extra["best"])
             self.noise_rng.bit_generator.state = extra["noise_rng"]
-            self.log(f"resumed at step {self.steps}, episode {self.episodes}")
+            cut = self._truncate_to_checkpoint()
+            self.log(f"resumed at step {self.steps}, episode {self.episodes}"
+                     + (f" ({cut} rows logged after that checkpoint dropped: they are run again)" if cut else ""))
         else:
             for name, cols in (("progress.csv", PROGRESS), ("eval.csv", EVAL)):
                 with open(self.out / name, "w", newline="") as f:
                     csv.writer(f).writerow(cols)
             (self.out / "config.json").write_text(json.dumps({**asdict(self.cfg), "env": self.env.config()}, indent=1))
+
+    def _truncate_to_checkpoint(self) -> int:
+        """Drop the progress and eval rows written after the checkpoint (a kill between the two); rows dropped."""
+        cut = 0
+        for name, key, last in (("progress.csv", "episode", self.episodes), ("eval.csv", "step", self.steps)):
+            path = self.out / name
+            if not path.exists():
+                continue
+            with open(path, newline="") as f:
+                rows = list(csv.reader(f))
+            keep = [rows[0]] + [r for r in rows[1:] if r and r[0].isdigit() and int(r[0]) <= last] if rows else []
+            if len(keep) != len(rows):
+                cut += len(rows) - len(keep)
+                buf = io.StringIO()
+                csv.writer(buf).writerows(keep)
+                write_atomic(path, buf.getvalue())
+        return cut
 
     def _row(self, name: str, row: list) -> None:
         with open(self.out / name, "a", newline="") as f:

@@ -57,6 +57,28 @@ def test_resume_continues_the_counters_and_the_records(tmp_path):
     assert len(rows(tmp_path / "progress.csv")) > n_rows  # appended, not started afresh
 
 
+def test_a_resume_drops_the_rows_logged_after_the_checkpoint(tmp_path):
+    cfg = {**SMALL, "eval_every": 10_000}
+    first = Trainer(TrainConfig(**cfg, steps=250), tmp_path, log=lambda *_: None)
+    try:
+        first.run()
+        episodes = first.episodes
+    finally:
+        first.close()
+    with open(tmp_path / "progress.csv", "a") as f:  # an episode logged after the checkpoint, then a kill
+        f.write(f"{episodes + 1},300,1.0,0.1,0.5,1,0.0,100.0,9.9\n{episodes + 2},31")
+    said = []
+    second = Trainer(TrainConfig(**cfg, steps=500), tmp_path, resume=True, log=said.append)
+    try:
+        assert [int(r["episode"]) for r in rows(tmp_path / "progress.csv")] == list(range(1, episodes + 1))
+        assert "2 rows logged after that checkpoint dropped" in said[-1]
+        second.run()
+    finally:
+        second.close()
+    logged = [int(r["episode"]) for r in rows(tmp_path / "progress.csv")]
+    assert logged == list(range(1, len(logged) + 1))  # each episode once, in order
+
+
 def test_demonstrations_come_first_and_are_kept_apart(tmp_path):
     cfg = TrainConfig(**{**SMALL, "episode_time": 15.0, "start_steps": 300}, steps=320, eval_every=10 ** 9,
                       demo_steps=300, demo_noise=0.0, bc_weight=1.0, contact_obs=True, action_scale=0.6)
