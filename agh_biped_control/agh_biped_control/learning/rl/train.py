@@ -177,7 +177,7 @@ class Trainer:
     def _truncate_to_checkpoint(self) -> int:
         """Drop the progress and eval rows written after the checkpoint (a kill between the two); rows dropped."""
         cut = 0
-        for name, key, last in (("progress.csv", "episode", self.episodes), ("eval.csv", "step", self.steps)):
+        for name, last in (("progress.csv", self.episodes), ("eval.csv", self.steps)):  # first column: episode, step
             path = self.out / name
             if not path.exists():
                 continue
