@@ -32,6 +32,7 @@ setup(
             "run_graph = biped_msgs_py.tools.run_graph:main",
             "bag_info = biped_msgs_py.tools.bag_info:main",
             "play = biped_msgs_py.tools.play:main",
+            "bag_reindex = biped_msgs_py.tools.bag_reindex:main",
             "state_publisher = biped_msgs_py.nodes.state_publisher:main",
             "foxglove_bridge = biped_msgs_py.nodes.foxglove_bridge:main",
             "ros2 = biped_msgs_py.cli:main",

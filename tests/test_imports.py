@@ -33,6 +33,9 @@ ALLOWED = {
     "biped_msgs_py.tools.run_graph": set(),
     "biped_msgs_py.tools.record": {"rclpy", "mcap"},
     "biped_msgs_py.tools.bag_info": {"rclpy", "mcap"},
+    "biped_msgs_py.tools.bag_reindex": {"rclpy", "mcap"},  # through biped_msgs_py.bag
+    "biped_msgs_py.bag.files": {"rclpy", "mcap"},  # the package imports its reader
+    "biped_msgs_py.durable": set(),
     "biped_msgs_py.tools.play": {"rclpy", "mcap"},
     "biped_msgs_py.urdf_kinematics": set(),
     "biped_msgs_py.cli": set(),

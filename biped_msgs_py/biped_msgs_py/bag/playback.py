@@ -13,9 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
-from mcap.reader import make_reader
 
-from biped_msgs_py.bag.reader import bag_file
+from biped_msgs_py.bag.files import read_messages, scan_bag
 
 __all__ = ["QosSpec", "ScheduledMessage", "TopicInfo", "read_topics", "schedule"]
 
@@ -67,19 +66,8 @@ def _qos(text: str) -> QosSpec:
 
 
 def read_topics(path: str | Path) -> dict[str, TopicInfo]:
-    """Every topic of the recording at ``path`` (folder or ``.mcap``) with its type, QoS and count."""
-    with open(bag_file(path), "rb") as f:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        if summary is None:
-            raise ValueError(f"{path}: no summary (the recording was not closed cleanly)")
-        counts = summary.statistics.channel_message_counts if summary.statistics else {}
-        out = {}
-        for cid, ch in summary.channels.items():
-            schema = summary.schemas[ch.schema_id]
-            out[ch.topic] = TopicInfo(ch.topic, schema.name, _qos(ch.metadata.get("offered_qos_profiles", "")),
-                                      int(counts.get(cid, 0)))
-        return out
+    """Every topic of the recording at ``path`` (folder or ``.mcap``, every split) with its type, QoS and count."""
+    return {t.topic: TopicInfo(t.topic, t.type, _qos(t.offered_qos), t.count) for t in scan_bag(path).topics.values()}
 
 
 def schedule(path: str | Path, *, topics: Iterable[str] | None = None, start: float = 0.0,
@@ -93,18 +81,11 @@ def schedule(path: str | Path, *, topics: Iterable[str] | None = None, start: fl
         raise ValueError(f"rate must be positive, got {rate}")
     if start < 0.0:
         raise ValueError(f"start must be >= 0 s, got {start}")
-    wanted = list(topics) if topics else None
-    with open(bag_file(path), "rb") as f:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        t_first = summary.statistics.message_start_time if summary and summary.statistics else None
-        t0: int | None = None
-        for _, channel, message in reader.iter_messages(topics=wanted, log_time_order=True):
-            if t_first is None:
-                t_first = message.log_time
-            if message.log_time < t_first + int(start * 1e9):
-                continue
-            if t0 is None:
-                t0 = t_first + int(start * 1e9)
-            yield ScheduledMessage(channel.topic, bytes(message.data), message.log_time,
-                                   (message.log_time - t0) * 1e-9 / rate)
+    t_first = scan_bag(path).first_ns  # of every topic: --start counts from the recording's start
+    messages = sorted(((m.log_time, ch.topic, bytes(m.data)) for _, ch, m in
+                       read_messages(path, list(topics) if topics else None)), key=lambda x: x[0])
+    t0 = (t_first or 0) + int(start * 1e9)
+    for log_time, topic, data in messages:
+        if log_time < t0:
+            continue
+        yield ScheduledMessage(topic, data, log_time, (log_time - t0) * 1e-9 / rate)

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from mcap.reader import make_reader
 from rclpy.serialization import deserialize_message
 
+from biped_msgs_py.bag.files import bag_files, read_messages
 from biped_msgs_py.msgdefs import message_class
 
 __all__ = ["TopicData", "bag_file", "load_bag"]
@@ -44,14 +44,8 @@ class TopicData:
 
 
 def bag_file(path: str | Path) -> Path:
-    """Return the MCAP file of a bag folder (or the file itself)."""
-    path = Path(path)
-    if path.is_dir():
-        files = sorted(path.glob("*.mcap"))
-        if not files:
-            raise FileNotFoundError(f"no .mcap file in {path}")
-        return files[0]
-    return path
+    """The first MCAP file of a recording (folder or file); :func:`~.files.bag_files` gives them all."""
+    return bag_files(path)[0]
 
 
 def _flatten(msg, prefix: str, out: dict[str, object]) -> None:
@@ -82,15 +76,19 @@ def _stack(rows: list[dict[str, object]]) -> dict[str, np.ndarray]:
 
 
 def load_bag(path: str | Path, topics: Iterable[str] | None = None) -> dict[str, TopicData]:
-    """Load a recording; ``topics`` limits it to some topics. Times are in seconds."""
-    wanted = set(topics) if topics is not None else None
+    """Load a recording (every split file, in log-time order per topic); ``topics`` limits it. Times in s.
+
+    A recording cut short by a kill loads up to its last whole chunk.
+    """
     raw: dict[str, tuple[str, list[int], list]] = {}
-    with open(bag_file(path), "rb") as f:
-        reader = make_reader(f)
-        for schema, channel, message in reader.iter_messages(topics=list(wanted) if wanted else None):
-            entry = raw.setdefault(channel.topic, (schema.name, [], []))
-            entry[1].append(message.log_time)
-            entry[2].append(message.data)
+    for schema, channel, message in read_messages(path, topics):
+        entry = raw.setdefault(channel.topic, (schema.name if schema else "", [], []))
+        entry[1].append(message.log_time)
+        entry[2].append(message.data)
+    for _, times, payloads in raw.values():
+        order = sorted(range(len(times)), key=times.__getitem__)
+        if order != list(range(len(times))):
+            times[:], payloads[:] = [times[i] for i in order], [payloads[i] for i in order]
     out = {}
     for topic, (type_name, times, payloads) in raw.items():
         cls = message_class(type_name)

@@ -3,16 +3,25 @@
 MCAP profile ``ros2``, ``ros2msg`` schemas holding complete message definitions, ``cdr`` payloads and
 ``offered_qos_profiles`` channel metadata, as ``ros2 bag record`` writes them (the ``record`` tool and the
 identification recordings use it).
+
+A kill loses at most the last ``flush_period`` s: the open chunk is closed and handed to the operating system
+when it reaches its size (1 MiB) *or* its age (``flush_period``, 1 s by default; :meth:`BagWriter.flush_if_due`,
+which the recorder also calls from a timer, so a slow topic's message does not wait for the next one), and
+``metadata.yaml`` is rewritten (atomically) at the start, at every such flush and at the close. A file without
+its summary (a recorder killed) reads as it is (:mod:`.files`); ``bag_reindex`` rebuilds the metadata exactly.
 """
 
 from __future__ import annotations
 
+import os
+import time
 from pathlib import Path
 
 import yaml
 from mcap.writer import CompressionType, Writer
 from rclpy.qos import QoSProfile
 
+from biped_msgs_py.durable import write_atomic
 from biped_msgs_py.msgdefs import message_definition
 
 __all__ = ["BagWriter", "qos_yaml"]
@@ -33,8 +42,9 @@ def qos_yaml(profiles: list[QoSProfile]) -> str:
 class BagWriter:
     """A rosbag2-layout MCAP bag being written: ``folder/<folder name>_0.mcap`` + ``metadata.yaml``."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, *, flush_period: float = 1.0) -> None:
         self.folder = Path(folder)
+        self.flush_period = flush_period
         if self.folder.exists() and any(self.folder.iterdir()):
             raise FileExistsError(f"output folder {self.folder} exists and is not empty")
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -49,6 +59,9 @@ class BagWriter:
         self.last_ns = 0
         self.closed = False
         self._encoders: dict = {}
+        self._last_flush = time.monotonic()
+        self._unflushed = 0
+        self._write_metadata()
 
     def add_topic(self, topic: str, type_name: str, offered_qos: str) -> None:
         """Register a topic of message type ``pkg/msg/Type``."""
@@ -81,8 +94,20 @@ class BagWriter:
         self._writer.add_message(self.channels[topic], log_time=log_time_ns, data=data,
                                  publish_time=log_time_ns, sequence=self.counts[topic])
         self.counts[topic] += 1
+        self._unflushed += 1
         self.first_ns = log_time_ns if self.first_ns is None else min(self.first_ns, log_time_ns)
         self.last_ns = max(self.last_ns, log_time_ns)
+        self.flush_if_due()
+
+    def flush_if_due(self) -> bool:
+        """Close the open chunk and rewrite ``metadata.yaml`` if it is ``flush_period`` s old; whether it did."""
+        if self.closed or not self._unflushed or time.monotonic() - self._last_flush < self.flush_period:
+            return False
+        self._writer.flush()  # the chunk, its message indexes, then the stream: all with the OS from here on
+        os.fsync(self._stream.fileno())  # and on the disk (a power cut)
+        self._last_flush, self._unflushed = time.monotonic(), 0
+        self._write_metadata()
+        return True
 
     def close(self) -> None:
         """Finish the MCAP file (flushing the open chunk) and write ``metadata.yaml``; idempotent."""
@@ -91,6 +116,9 @@ class BagWriter:
         self.closed = True
         self._writer.finish()
         self._stream.close()
+        self._write_metadata()
+
+    def _write_metadata(self) -> None:
         start = self.first_ns or 0
         total = sum(self.counts.values())
         info = {"rosbag2_bagfile_information": {
@@ -105,4 +133,4 @@ class BagWriter:
             "files": [{"path": self.file_name, "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": self.last_ns - start}, "message_count": total}],
             "custom_data": {}, "ros_distro": "jazzy"}}
-        (self.folder / "metadata.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
+        write_atomic(self.folder / "metadata.yaml", yaml.safe_dump(info, sort_keys=False))

@@ -1,7 +1,9 @@
 """Executable ``bag_info PATH``: a recording's topics, types, counts, rates and duration, like ``ros2 bag info``.
 
-The last line printed is JSON: ``{"duration_s", "message_count", "topics": {topic: {"type", "count",
-"rate_hz"}}}``.
+Every split file of the recording is read (in the order ``metadata.yaml`` gives, or the split order), with or
+without its summary: a recording whose recorder was killed is summarised up to its last whole chunk, and the
+files cut short are named. The last line printed is JSON: ``{"duration_s", "message_count", "topics": {topic:
+{"type", "count", "rate_hz"}}, "files", "cut_short"}``.
 """
 
 from __future__ import annotations
@@ -11,9 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from mcap.reader import make_reader
-
-from biped_msgs_py.bag.reader import bag_file
+from biped_msgs_py.bag.files import scan_bag
 
 __all__ = ["main"]
 
@@ -23,21 +23,22 @@ def main(args: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="bag_info", description="Summarise a recording")
     parser.add_argument("path", type=Path)
     ns = parser.parse_args(sys.argv[1:] if args is None else args)
-    with open(bag_file(ns.path), "rb") as f:
-        summary = make_reader(f).get_summary()
-    if summary is None or summary.statistics is None:
-        raise SystemExit(f"{ns.path}: no summary (file not closed cleanly?)")
-    st = summary.statistics
-    span = (st.message_end_time - st.message_start_time) * 1e-9
-    topics = {}
-    for cid, ch in summary.channels.items():
-        n = st.channel_message_counts.get(cid, 0)
-        topics[ch.topic] = {"type": summary.schemas[ch.schema_id].name, "count": n,
-                            "rate_hz": round(n / span, 2) if span > 0 else None}
-    print(f"Files:      {bag_file(ns.path)}\nDuration:   {span:.3f} s\nMessages:   {st.message_count}")
+    try:
+        scan = scan_bag(ns.path)
+    except FileNotFoundError as exc:
+        raise SystemExit(f"bag_info: {exc}") from None
+    span = ((scan.last_ns - scan.first_ns) * 1e-9) if scan.first_ns is not None else 0.0
+    topics = {t.topic: {"type": t.type, "count": t.count, "rate_hz": round(t.count / span, 2) if span > 0 else None}
+              for t in scan.topics.values()}
+    print("Files:      " + "\n            ".join(str(f) for f in scan.files))
+    if scan.cut_short:
+        print(f"Cut short:  {', '.join(scan.cut_short)} (the recorder did not close it: read up to its last "
+              "whole chunk; `bag_reindex` rewrites metadata.yaml)")
+    print(f"Duration:   {span:.3f} s\nMessages:   {scan.message_count}")
     for t, d in sorted(topics.items()):
         print(f"  {t:28s} {d['type']:40s} {d['count']:8d}  {d['rate_hz']} Hz")
-    print(json.dumps({"duration_s": round(span, 3), "message_count": st.message_count, "topics": topics}))
+    print(json.dumps({"duration_s": round(span, 3), "message_count": scan.message_count, "topics": topics,
+                      "files": [f.name for f in scan.files], "cut_short": scan.cut_short}))
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@
 Writes ``PATH/PATH_0.mcap`` and ``PATH/metadata.yaml`` in rosbag2's layout (see
 :class:`~biped_msgs_py.bag.writer.BagWriter`), the ``cdr`` payloads exactly as they arrived on the wire.
 Without topics it records every topic and subscribes to new ones as they appear. SIGINT or SIGTERM
-records what was already queued, then closes the file cleanly.
+records what was already queued, then closes the file cleanly; SIGKILL or a power cut loses at most the last
+second (see :mod:`biped_msgs_py.bag.writer`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
@@ -24,6 +26,7 @@ from biped_msgs_py.topics import subscriber_qos
 __all__ = ["Recorder", "main"]
 
 DISCOVERY_PERIOD_S = 0.5
+FLUSH_CHECK_S = 0.25  # a chunk at most 1 s old (BagWriter.flush_period) goes to the OS even if no message follows
 EXCLUDED = ("/rosout", "/parameter_events")
 
 
@@ -36,6 +39,7 @@ class Recorder(Node):
         self.wanted = set(topics) if topics else None
         self.subs = {}
         self.create_timer(DISCOVERY_PERIOD_S, self.discover)
+        self.create_timer(FLUSH_CHECK_S, self.bag.flush_if_due, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.discover()
         self.get_logger().info(
             f"recording {'all topics' if self.wanted is None else ', '.join(sorted(self.wanted))} "
