@@ -71,8 +71,6 @@ BEHAVIOUR = {  # (node, settable parameter) -> the test that shows it takes effe
                                                          "gamma_leg")},
     ("mrac_controller", "stale_timeout"):
         "agh_biped_control/nodes/test_mrac_controller.py::test_a_new_stale_timeout_takes_effect_at_run_time",
-    **{("foxglove_bridge", p): "biped_msgs_py/nodes/test_foxglove_bridge.py::"
-       "test_whitelists_take_effect_at_run_time_and_sim_time_is_sent" for p in ("topic_whitelist", "param_whitelist")},
 }
 
 

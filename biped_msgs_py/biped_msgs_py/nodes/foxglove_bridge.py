@@ -10,8 +10,17 @@ publishers offer (latched topics transient local: a client that subscribes to ``
 ``/tf_static`` later gets them again). Every node's parameters (matching ``param_whitelist``) can be read
 and set as ``/node.parameter`` (:mod:`biped_msgs_py.live_view.parameters`); a refused set is reported to
 the client as a warning with the node's reason, and changes any node makes are pushed to clients that
-subscribed to them (``/parameter_events``). Topics and nodes are looked up every ``discovery_period``.
-Each client has a bounded queue (``message_backlog`` messages; the oldest are dropped for a slow client).
+subscribed to them (``/parameter_events``), within the whitelist. Topics and nodes are looked up every
+``discovery_period``. Each client has a bounded queue (``message_backlog`` messages; the oldest are dropped
+for a slow client).
+
+What a client on the port can do: read every whitelisted topic and parameter, and set whitelisted parameters
+of other nodes. The whitelists are read-only (set at start, as in the C++ bridge: neither a client nor another
+ROS node can widen them), the bridge's own parameters are never settable from a client, and the default
+``param_whitelist`` leaves the drivers' parameters out (``max_current``, ``command_timeout``, ... of
+``dynamixel_driver``, ``gyems_driver``, ``imu_driver``: a browser tab must not be able to raise a motor's
+current limit). A set outside the whitelist is refused with the reason; at most :data:`MAX_WATCHED_PARAMS`
+parameter names are watched for changes.
 """
 
 from __future__ import annotations
@@ -43,6 +52,11 @@ APPLY_PERIOD_S = 0.05  # subscriptions asked for by clients are made (on the exe
 TIME_PERIOD_NS = 20_000_000  # the server's time goes out at most 50 times a second
 
 
+DRIVERS = ("dynamixel_driver", "gyems_driver", "imu_driver")
+DEFAULT_PARAM_WHITELIST = r"(?!(.*/)?(" + "|".join(DRIVERS) + r")\.).*"  # every /node.parameter but the drivers'
+MAX_WATCHED_PARAMS = 10_000
+
+
 @dataclass(frozen=True)
 class FoxgloveBridgeConfig:
     """Parameters of ``foxglove_bridge``."""
@@ -51,10 +65,11 @@ class FoxgloveBridgeConfig:
                          read_only=True)
     port: int = param(8765, "TCP port of the WebSocket server (0: any free port, logged)", 0, 65535,
                       read_only=True)
-    topic_whitelist: tuple[str, ...] = param([".*"], "Regular expressions: topics matching one whole are offered "
-                                             "(a change is applied at once)")
-    param_whitelist: tuple[str, ...] = param([".*"], "Regular expressions: /node.parameter names matching one "
-                                             "whole can be read and set by clients")
+    topic_whitelist: tuple[str, ...] = param([".*"], "Regular expressions: topics matching one whole are offered",
+                                             read_only=True)
+    param_whitelist: tuple[str, ...] = param([DEFAULT_PARAM_WHITELIST], "Regular expressions: /node.parameter "
+                                             "names matching one whole can be read and set by clients (the "
+                                             "default: every node's but the drivers')", read_only=True)
     discovery_period: float = param(1.0, "Topics and nodes are looked up this often, s", 0.1, 60.0,
                                     read_only=True)
     service_timeout: float = param(2.0, "A node that does not answer a parameter request within this is "
@@ -75,7 +90,7 @@ class FoxgloveBridge(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("foxglove_bridge", **kwargs)
-        self.params = ParamBinding(self, FoxgloveBridgeConfig, on_change=lambda _old, _new: self.discover())
+        self.params = ParamBinding(self, FoxgloveBridgeConfig)
         p = self.params.config
         self._lock = threading.Lock()
         self.channels = TopicChannels()
@@ -175,6 +190,9 @@ class FoxgloveBridge(Node):
             raise ValueError(f"{name} is not in param_whitelist")
         return node, param_name
 
+    def _own(self, node: str) -> bool:
+        return node == self.get_fully_qualified_name()
+
     def on_get_parameters(self, client, param_names: list[str], request_id: str | None = None) -> list:
         """The values of ``param_names`` (``/node.parameter``; none: every node's), as the nodes answer."""
         timeout = self.params.config.service_timeout
@@ -204,6 +222,9 @@ class FoxgloveBridge(Node):
             except ValueError as exc:
                 problems.append(str(exc))
                 continue
+            if self._own(node):
+                problems.append(f"{p.name}: the bridge's own parameters are not settable from a client")
+                continue
             by_node.setdefault(node, {})[name] = p.get_value()
         current = self.parameters.get({n: list(v) for n, v in by_node.items()}, timeout)
         ros_values: dict[str, dict] = {}
@@ -227,9 +248,19 @@ class FoxgloveBridge(Node):
         return self.on_get_parameters(client, [p.name for p in parameters])
 
     def on_parameters_subscribe(self, param_names: list[str]) -> None:
-        """Push changes of ``param_names`` to clients from now on."""
+        """Push changes of ``param_names`` to clients from now on (whitelisted names only, a bounded number)."""
+        allowed = [n for n in param_names if self._allowed(n)]
         with self._lock:
-            self.watched_params.update(param_names)
+            room = MAX_WATCHED_PARAMS - len(self.watched_params)
+            new = [n for n in allowed if n not in self.watched_params]
+            self.watched_params.update(new[:max(0, room)])
+            refused = len(param_names) - len(allowed) + max(0, len(new) - room)
+        if refused:
+            self.param_errors += refused
+            server = self.server
+            if server is not None:
+                server.publish_status(f"{refused} parameter names not watched (outside param_whitelist, or more "
+                                      f"than {MAX_WATCHED_PARAMS} in all)", StatusLevel.Warning)
 
     def on_parameters_unsubscribe(self, param_names: list[str]) -> None:
         """No client wants changes of ``param_names`` any more."""
@@ -240,7 +271,7 @@ class FoxgloveBridge(Node):
         changed = [from_ros(qualified(msg.node, p.name), p.value) for p in (*msg.new_parameters,
                                                                             *msg.changed_parameters)]
         with self._lock:
-            watched = [p for p in changed if p is not None and p.name in self.watched_params]
+            watched = [p for p in changed if p is not None and p.name in self.watched_params and self._allowed(p.name)]
         server = self.server
         if watched and server is not None:
             server.publish_parameter_values(watched)

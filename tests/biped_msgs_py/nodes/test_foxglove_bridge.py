@@ -148,7 +148,9 @@ def test_a_client_sees_the_robot_move_and_reads_and_sets_parameters(ros, live_vi
 
         # parameters: read, set (a JSON integer for a double is taken as 2.0), refused with the node's reason
         name = "/sim_bridge.real_time_factor"
-        assert client.parameters([name], "g1") == {name: 1.0}
+        asked = iter(range(1_000_000))  # the bridge's first request to a node it just found can go unanswered
+        ros.wait_for(lambda: client.parameters([name], f"g1.{next(asked)}") == {name: 1.0},  # (rmw_fastrtps#390):
+                     what="the parameter read")                                                # a read is idempotent
         client.send(op="setParameters", parameters=[{"name": name, "value": 2}], id="s1")
         client.pump(lambda: client.reply("s1") is not None, what="the set's answer")
         assert client.reply("s1")["parameters"] == [{"name": name, "type": "float64", "value": 2.0}]
@@ -174,28 +176,55 @@ def test_a_client_sees_the_robot_move_and_reads_and_sets_parameters(ros, live_vi
         client.close()
 
 
-def test_whitelists_take_effect_at_run_time_and_sim_time_is_sent(ros, live_view, node_params):
-    port = live_view(use_sim_time=True)
+def test_whitelists_are_set_at_start_read_only_and_enforced_and_sim_time_is_sent(ros, live_view, node_params):
+    port = live_view(use_sim_time=True, topic_whitelist="['/joint_states', '/rob.*']",
+                     param_whitelist=r"['/sim_bridge\..*', '/foxglove_bridge\..*']")
     ros.node()
     params = node_params("/foxglove_bridge")
     client = FoxgloveClient(port)
     try:
         assert "time" in client.info["capabilities"]
-        client.pump(lambda: "/tf" in client.channels and len(client.times) > 5, what="channels and the sim time")
+        client.pump(lambda: set(client.channels) == {"/joint_states", "/robot_description"} and len(client.times) > 5,
+                    what="the whitelisted channels and the sim time")
         assert client.times == sorted(client.times)
-        assert params.set("topic_whitelist", ["/joint_states", "/rob.*"])[0]
-        client.pump(lambda: set(client.channels) == {"/joint_states", "/robot_description"},
-                    what="the other topics withdrawn")
-        assert not params.set("topic_whitelist", ["("])[0]  # not a regular expression: refused, nothing changes
-        assert params.get("topic_whitelist") == ["/joint_states", "/rob.*"]
-
-        assert params.set("param_whitelist", [r"/sim_bridge\..*"])[0]
+        ok, reason = params.set("topic_whitelist", [".*"])  # another ROS node cannot widen them
+        assert not ok and "read-only" in reason.lower().replace("read only", "read-only")
+        assert not params.set("param_whitelist", [".*"])[0] and params.get("topic_whitelist") == ["/joint_states",
+                                                                                                  "/rob.*"]
         names = set(client.parameters([], "g1"))
-        assert names and all(n.startswith("/sim_bridge.") for n in names)
-        client.send(op="setParameters", parameters=[{"name": "/state_publisher.use_sim_time", "value": True}],
+        assert names and all(n.startswith(("/sim_bridge.", "/foxglove_bridge.")) for n in names)
+        client.send(op="setParameters", parameters=[{"name": "/state_publisher.use_sim_time", "value": True},
+                                                    {"name": "/foxglove_bridge.use_sim_time", "value": False}],
                     id="s1")
         client.pump(lambda: client.reply("s1") is not None, what="the set's answer")
+        status = " ".join(d["message"] for d in client.json if d["op"] == "status")
+        assert "param_whitelist" in status and "own parameters are not settable" in status
+        assert node_params("/state_publisher").get("use_sim_time") is False  # refused: unchanged
+        assert params.get("use_sim_time") is True
+        # changes pushed only for whitelisted names, however many a client asks for
+        client.send(op="subscribeParameterUpdates", parameterNames=["/state_publisher.use_sim_time",
+                                                                     *(f"/x.p{i}" for i in range(20_000))])
+        client.pump(lambda: any(d["op"] == "status" and "not watched" in d["message"] for d in client.json),
+                    what="the refused watches reported")
+    finally:
+        client.close()
+
+
+def test_by_default_a_client_can_neither_read_nor_set_a_drivers_parameters(ros, start_node):
+    start_node("agh_biped_control.nodes.gyems_driver", autostart="false", interface="virtual")
+    proc = start_node("biped_msgs_py.nodes.foxglove_bridge", port=0)
+    ros.wait_for(lambda: _port(proc) > 0, what="the bridge listening")
+    probe = ros.node()
+    ros.wait_for(lambda: "gyems_driver" in probe.get_node_names(), what="the driver up")
+    start_node("biped_msgs_py.nodes.state_publisher")  # seen by the bridge after the driver
+    client = FoxgloveClient(_port(proc))
+    asked = iter(range(1_000_000))
+    try:
+        ros.wait_for(lambda: any(n.startswith("/state_publisher.") for n in client.parameters([], f"g{next(asked)}")),
+                     what="the bridge reading the nodes' parameters")
+        assert not any(n.startswith("/gyems_driver.") for n in client.parameters([], "g_all"))
+        client.send(op="setParameters", parameters=[{"name": "/gyems_driver.max_current", "value": 33.0}], id="s1")
+        client.pump(lambda: client.reply("s1") is not None, what="the set's answer")
         assert any(d["op"] == "status" and "param_whitelist" in d["message"] for d in client.json)
-        assert node_params("/state_publisher").get("use_sim_time") is False
     finally:
         client.close()
