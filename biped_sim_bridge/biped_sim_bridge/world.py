@@ -82,6 +82,9 @@ class BipedWorld:
         millimetre at 25 % more speed; feet use friction anchors so they do not creep).
     """
 
+    MAX_PUSHES = 64
+    MAX_PUSH_AHEAD = 60.0  # s
+
     def __init__(self, *, robot: str = "bioloid", physics_rate: float | None = None, seed: int = 0,
                  ground_friction: float = 1.0, fixed_base: bool = False, solver_iterations: int = 30) -> None:
         self.spec: RobotSpec = get_robot(robot)
@@ -283,12 +286,18 @@ class BipedWorld:
 
         The force acts on every physics step that starts at or after ``start`` (sim time in s; ``None``: the next
         step) and before ``start + duration``, so the impulse is ``force * duration`` to within a step.
-        Pushes add up; a reset clears them. Raises ``ValueError`` for non-finite values or a negative duration.
+        Pushes add up; a reset clears them. At most :attr:`MAX_PUSHES` are pending, each starting within
+        :attr:`MAX_PUSH_AHEAD` s and lasting at most as long (memory stays bounded whatever a client sends).
+        Raises ``ValueError`` for non-finite values, a negative duration, or a push beyond those bounds.
         """
         force = np.asarray(force, dtype=float).reshape(3)
         t0 = self.time if start is None else float(start)
         if not (np.all(np.isfinite(force)) and math.isfinite(duration) and math.isfinite(t0)) or duration < 0.0:
             raise ValueError("a push needs a finite force, start time and a duration >= 0")
+        if t0 > self.time + self.MAX_PUSH_AHEAD or duration > self.MAX_PUSH_AHEAD:
+            raise ValueError(f"a push must start and end within {self.MAX_PUSH_AHEAD:g} s of now")
+        if len(self.pushes) >= self.MAX_PUSHES:
+            raise ValueError(f"{self.MAX_PUSHES} pushes are pending already")
         self.pushes.append((t0, t0 + duration, force))
 
     def _apply_pushes(self) -> None:

@@ -218,3 +218,16 @@ def test_a_push_changes_the_robots_momentum_by_its_impulse_and_is_the_same_every
     assert np.array_equal(pushed(8.5)[0], dp)
     with pytest.raises(ValueError):
         BipedWorld(robot="bioloid").push(np.array([np.nan, 0.0, 0.0]), 0.1)
+
+
+def test_pushes_stamped_far_ahead_or_too_many_are_refused_and_memory_stays_bounded():
+    with BipedWorld(robot="bioloid") as w:
+        with pytest.raises(ValueError, match="within"):
+            w.push(np.array([1.0, 0.0, 0.0]), 0.1, start=w.time + 1e6)  # a stamp far in the future
+        with pytest.raises(ValueError, match="within"):
+            w.push(np.array([1.0, 0.0, 0.0]), 1e6)
+        for _ in range(BipedWorld.MAX_PUSHES):
+            w.push(np.array([0.0, 0.0, 0.0]), 0.1, start=w.time + 30.0)
+        with pytest.raises(ValueError, match="pending"):
+            w.push(np.array([0.0, 0.0, 0.0]), 0.1)
+        assert len(w.pushes) == BipedWorld.MAX_PUSHES

@@ -11,16 +11,20 @@ limit; the result is published on ``/trial_result`` (diagnostic_msgs/DiagnosticS
 ``travel_time_s``, ``completed``, ``fell``, ``left_lane``, ``timed_out``, ``distance_m``, ``trial``) and
 printed as a JSON line. With ``autostart`` it starts one trial when the services are up; with
 ``exit_after_trial`` it exits after the first result (which stops a ``run_graph`` graph where it is
-required).
+required). A pause, reset or resume that does not answer (or a pause never confirmed on ``~/paused``) within
+``service_timeout`` s of wall time ends the trial start: it is logged, the simulation is asked to resume, and
+the referee is idle again for the next ``~/start_trial``.
 """
 
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Bool
@@ -49,6 +53,8 @@ class CourseRefereeConfig:
         "Trigger services of the nodes that keep state between trials, called in order", read_only=True)
     sim_pause_service: str = param("/sim_bridge/pause", "SetBool service that pauses the simulation around the "
                                                         "resets ('': no pause)", read_only=True)
+    service_timeout: float = param(5.0, "A pause, reset or resume not answered within this (wall time) ends the "
+                                        "trial start, s", 0.1, 120.0, read_only=True)
 
 
 class CourseReferee(Node):
@@ -78,6 +84,9 @@ class CourseReferee(Node):
         self.arm_ns = -1
         self.t0_ns = 0
         self._autostart = self.create_timer(0.2, self._try_autostart) if p.autostart else None
+        self._waiting: list[tuple[object, object]] = []  # (client, future) of the calls not answered yet
+        self._stage_deadline = 0.0  # monotonic s: the present pause / reset stage must be done by then
+        self.create_timer(0.1, self._check_stage, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_config(self, old: CourseRefereeConfig, new: CourseRefereeConfig) -> None:
         """The course settings take effect at once, for the trial running too."""
@@ -103,6 +112,7 @@ class CourseReferee(Node):
         if not all(c.service_is_ready() for c in self._trial_clients()):
             return False, "reset services not available"
         self.trials += 1
+        self._stage_deadline = time.monotonic() + self.params.config.service_timeout
         if self.sim_pause is None:
             self.state = "resetting"
             self._reset_nodes(list(self.node_resets), lambda: self._call(
@@ -115,12 +125,29 @@ class CourseReferee(Node):
     def _call(self, client, request, what: str, then) -> None:
         """Call a service; on success run ``then``, else abort the trial start."""
         def done(future) -> None:
-            resp = future.result()
+            self._waiting = [w for w in self._waiting if w[1] is not future]
+            try:
+                resp = future.result()
+            except Exception as exc:  # noqa: BLE001 - a failed call is a failed trial start, not a dead node
+                resp = None
+                what = f"{what} ({exc!r})"
             if resp is None or not resp.success:
                 self._abort(f"{what} failed: {getattr(resp, 'message', 'no response')}")
             else:
                 then()
-        client.call_async(request).add_done_callback(done)
+        self._stage_deadline = time.monotonic() + self.params.config.service_timeout
+        future = client.call_async(request)
+        self._waiting.append((client, future))
+        future.add_done_callback(done)
+
+    def _check_stage(self) -> None:
+        """A stage that outlived ``service_timeout`` ends the trial start (the calls still out are dropped)."""
+        if self.state in ("pausing", "resetting") and time.monotonic() > self._stage_deadline:
+            names = ", ".join(c.srv_name for c, _ in self._waiting) or "~/paused"
+            for client, future in self._waiting:
+                client.remove_pending_request(future)
+            self._waiting = []
+            self._abort(f"no answer from {names} within {self.params.config.service_timeout:g} s")
 
     def _pause_requested(self) -> None:
         self._pause_answered = True
@@ -156,7 +183,10 @@ class CourseReferee(Node):
 
     def _abort(self, why: str) -> None:
         self.get_logger().error(f"trial {self.trials} not started: {why}")
+        was = self.state
         self.state = "idle"
+        if self.sim_pause is not None and was in ("pausing", "resetting") and self.sim_pause.service_is_ready():
+            self.sim_pause.call_async(SetBool.Request(data=False))  # never leave the simulation paused
 
     def _on_fallen(self, msg: Bool) -> None:
         self.fallen = msg.data

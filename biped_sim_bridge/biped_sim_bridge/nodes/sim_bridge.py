@@ -276,7 +276,13 @@ class SimBridge(Node):
             force = np.array(self.world.pb.getMatrixFromQuaternion(orn.tolist())).reshape(3, 3) @ force
         stamp = to_ns(msg.header.stamp) * 1e-9
         duration = self.params.config.push_duration
-        self.world.push(force, duration, max(stamp, self.world.time) if stamp else None)
+        try:
+            self.world.push(force, duration, max(stamp, self.world.time) if stamp else None)
+        except ValueError as exc:  # stamped far ahead, or too many pending: refused, memory stays bounded
+            self.counts["refused_pushes"] += 1
+            self.last_problem = f"refused push: {exc}"
+            self.get_logger().error(self.last_problem, throttle_duration_sec=1.0)
+            return
         self.counts["pushes"] += 1
         self.get_logger().info(f"push of {np.round(force, 3).tolist()} N for {duration:g} s "
                                f"from t={max(stamp, self.world.time):.3f} s")

@@ -70,3 +70,27 @@ def test_the_course_parameters_take_effect_at_the_next_trial(ros, start_node, no
     robot.trial(walk)
     out = proc.output(timeout=20)  # exits by itself after this trial's result
     assert proc.returncode == 0, out
+
+
+def test_a_pause_never_confirmed_times_out_is_reported_and_the_referee_recovers(ros, start_node):
+    from std_srvs.srv import SetBool
+
+    proc = start_node("bioloid_gait.nodes.course_referee", sim_reset_service="/fake_sim/reset",
+                      reset_services="['/fake_gait/reset']", sim_pause_service="/fake_sim/pause",
+                      service_timeout=0.5)
+    robot = FakeRobot(ros)
+    asked: list[bool] = []
+
+    def pause(req, resp):  # a simulator that accepts the pause and then hangs: ~/paused never comes
+        asked.append(req.data)
+        resp.success = True
+        return resp
+
+    robot.node.create_service(SetBool, "/fake_sim/pause", pause)
+    ros.wait_for(lambda: robot.start.wait_for_service(timeout_sec=0.1), what="the referee up")
+    assert ros.call(robot.start, Trigger.Request()).success
+    ros.wait_for(lambda: any("not started" in line and "within 0.5 s" in line for line in proc.lines),
+                 what="the time-out reported")
+    ros.wait_for(lambda: False in asked, what="the simulation asked to resume")  # never left paused
+    again = ros.call(robot.start, Trigger.Request())  # idle again: a new trial start is taken
+    assert again.success and again.message == "starting trial 2"
