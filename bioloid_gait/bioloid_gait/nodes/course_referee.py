@@ -127,12 +127,11 @@ class CourseReferee(Node):
         def done(future) -> None:
             self._waiting = [w for w in self._waiting if w[1] is not future]
             try:
-                resp = future.result()
+                resp, error = future.result(), ""
             except Exception as exc:  # noqa: BLE001 - a failed call is a failed trial start, not a dead node
-                resp = None
-                what = f"{what} ({exc!r})"
+                resp, error = None, f" ({exc!r})"
             if resp is None or not resp.success:
-                self._abort(f"{what} failed: {getattr(resp, 'message', 'no response')}")
+                self._abort(f"{what}{error} failed: {getattr(resp, 'message', 'no response')}")
             else:
                 then()
         self._stage_deadline = time.monotonic() + self.params.config.service_timeout
