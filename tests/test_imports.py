@@ -36,6 +36,7 @@ ALLOWED = {
     "biped_msgs_py.tools.bag_reindex": {"rclpy", "mcap"},  # through biped_msgs_py.bag
     "biped_msgs_py.bag.files": {"rclpy", "mcap"},  # the package imports its reader
     "biped_msgs_py.durable": set(),
+    "biped_msgs_py.service_guard": {"rclpy"},
     "biped_msgs_py.tools.play": {"rclpy", "mcap"},
     "biped_msgs_py.urdf_kinematics": set(),
     "biped_msgs_py.cli": set(),

@@ -13,6 +13,10 @@ ignores signals and ``spin_until_future_complete`` without a timeout busy-loops;
 single-threaded executor instead (a comparison, or a workaround should the events executor misbehave); a
 node that needs threads (``fnac_optimizer``) passes its own ``executor_factory``.
 
+No message or request ends a node: an exception that escapes a callback is logged with its stack (the line
+starts with :data:`CALLBACK_FAILED`), counted on ``node.callback_failures``, and the node spins on. That is a
+net, not the rule: every node refuses bad input itself (the fuzz test fails on any such line).
+
 A node that must not lose what is already queued for it when a signal arrives (the recorder) defines
 ``drain(spin_once)``; it is called once the spinning stops, and may call ``spin_once()`` to run the
 callbacks still pending.
@@ -36,6 +40,7 @@ import signal
 import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable
 
 import rclpy
@@ -43,12 +48,15 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from biped_msgs_py.service_guard import guard_services
+
 __all__ = ["default_executor", "spin_node"]
 
 WAKE_PERIOD_S = 0.1
 TEARDOWN_S = 3.0  # the whole clean-up, from the signal
 TEARDOWN_MIN_S = 0.5  # the rclpy teardown, however long the node's own clean-up took
 DRAIN_WAIT_S = 0.05
+CALLBACK_FAILED = "a callback raised"  # the net's log line (the fuzz test fails on it: a node must refuse bad input)
 
 
 def default_executor() -> Executor:
@@ -87,10 +95,18 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     node = executor = None
     try:
         node = factory()
+        guard_services(node)
         executor = (executor_factory or default_executor)()
         executor.add_node(node)
         while rclpy.ok() and not stop.is_set():
-            executor.spin_once(timeout_sec=WAKE_PERIOD_S)
+            try:
+                executor.spin_once(timeout_sec=WAKE_PERIOD_S)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                raise
+            except Exception as exc:  # noqa: BLE001 - the last line of defence: one callback never ends a node
+                if not rclpy.ok() or stop.is_set():
+                    raise
+                _callback_failed(node, exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:  # rclpy's RCLError derives from RuntimeError
@@ -113,6 +129,20 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
             _teardown(node, max(TEARDOWN_MIN_S, TEARDOWN_S - (time.monotonic() - cleanup_start)))
             for s, handler in previous.items():
                 signal.signal(s, handler)
+
+
+def _callback_failed(node: Node, exc: Exception) -> None:
+    """A callback raised: logged with its stack (:data:`CALLBACK_FAILED`) and counted; the node spins on.
+
+    Every node validates what it receives and refuses bad input itself; this net only keeps a bug found by a
+    message nobody foresaw from ending the node (and, on a driver, from leaving the actuators uncommanded).
+    """
+    count = getattr(node, "callback_failures", 0) + 1
+    with contextlib.suppress(AttributeError):
+        node.callback_failures = count
+    stack = "".join(traceback.format_exception(exc))
+    node.get_logger().error(f"{CALLBACK_FAILED} ({count} so far): {exc!r}; the node goes on\n{stack}",
+                            throttle_duration_sec=1.0)
 
 
 def _teardown(node: Node | None, budget_s: float) -> None:

@@ -59,3 +59,39 @@ def test_nodes_spin_on_the_events_executor_unless_told_otherwise(ros_env):
     assert names["events"][:2] == (0, "EventsExecutor")
     assert names["single"][:2] == (0, "SingleThreadedExecutor")
     assert names["bogus"][0] != 0 and "expected 'events' or 'single'" in names["bogus"][2]
+
+
+BUGGY = """
+import sys
+from rclpy.node import Node
+from biped_msgs_py.spin import spin_node
+
+class Buggy(Node):
+    def __init__(self):
+        super().__init__("buggy")
+        self.ticks = 0
+        self.create_timer(0.02, self.tick)
+
+    def tick(self):
+        self.ticks += 1
+        if self.ticks == 3:
+            raise OverflowError("a bug a message found")
+        if self.ticks == 6:
+            print("still spinning", getattr(self, "callback_failures", 0), flush=True)
+
+spin_node(Buggy, sys.argv)
+"""
+
+
+def test_an_exception_escaping_a_callback_is_logged_and_the_node_spins_on(ros_env):
+    proc = subprocess.Popen([sys.executable, "-c", BUGGY], env=ros_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "still spinning 1"  # after the exception, counted
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0
+    assert "a callback raised (1 so far): OverflowError('a bug a message found')" in err and "Traceback" in err

@@ -124,26 +124,46 @@ class DdpgAgent(Node):
         self.get_logger().info(f"{meta.get('algo', '?')} actor {p.actor}, {1.0 / self.ts:.0f} Hz{clock}{robust}")
 
     # --- inputs --------------------------------------------------------------------------------
+    def _refuse(self, topic: str, why: str) -> None:
+        self.refused += 1
+        self.get_logger().error(f"refused {topic}: {why}", throttle_duration_sec=1.0)
+
     def _on_joints(self, msg: JointState) -> None:
         try:
-            self.joints = from_joint_state(msg, AGH)
+            joints = from_joint_state(msg, AGH)
         except JointMessageError as exc:
-            self.refused += 1
-            self.get_logger().error(f"refused /joint_states: {exc}", throttle_duration_sec=1.0)
+            self._refuse("/joint_states", str(exc))
             return
+        missing = [n for n in AGH.joint_names if n not in joints.names]
+        if joints.position is None or missing:
+            self._refuse("/joint_states", f"the policy needs the position of every joint (missing: {missing})")
+            return
+        self.joints = joints
         self._arrived("joints", msg.header.stamp)
 
     def _on_odom(self, msg: Odometry) -> None:
+        pose, twist = msg.pose.pose, msg.twist.twist
+        values = (pose.position.x, pose.position.y, pose.position.z, pose.orientation.x, pose.orientation.y,
+                  pose.orientation.z, pose.orientation.w, twist.linear.x, twist.linear.z, twist.angular.y)
+        if not all(map(math.isfinite, values)):
+            self._refuse("/odom", "non-finite pose or twist")
+            return
         self.odom = msg
         if self.origin is None:
             self.origin = (msg.pose.pose.position.x, msg.pose.pose.position.z)
         self._arrived("odom", msg.header.stamp)
 
     def _on_contact(self, side: str, msg: WrenchStamped) -> None:
+        if not math.isfinite(msg.wrench.force.z):
+            self._refuse(f"{side} foot contact", "non-finite force")
+            return
         self.contact[side] = float(msg.wrench.force.z > CONTACT_FORCE)
         self._arrived(side, msg.header.stamp)
 
     def _on_imu(self, msg: Imu) -> None:
+        if not math.isfinite(msg.angular_velocity.y):
+            self._refuse("/imu", "non-finite rate of turn")
+            return
         self.imu_rate = msg.angular_velocity.y
         self._arrived("imu", msg.header.stamp)
 

@@ -20,6 +20,7 @@ request started (another client starting a trial in those seconds would be taken
 from __future__ import annotations
 
 import json
+import math
 import re
 import threading
 import time
@@ -45,6 +46,27 @@ from biped_msgs_py.durable import write_atomic
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.resources import resolve_path
 from biped_msgs_py.spin import spin_node
+
+FLAGS = ("completed", "fell", "left_lane", "timed_out")
+
+
+def parse_result(msg: DiagnosticStatus) -> tuple[int, TrialResult]:
+    """The trial number and result of a ``/trial_result``; ``ValueError`` (the reason) for a malformed one."""
+    v = values_of(msg)
+    missing = [k for k in ("trial", "travel_time_s", "distance_m", *FLAGS) if k not in v]
+    if missing:
+        raise ValueError(f"missing {missing}")
+    try:
+        trial_f, travel, distance = float(v["trial"]), float(v["travel_time_s"]), float(v["distance_m"])
+    except ValueError:
+        raise ValueError("trial, travel_time_s and distance_m must be numbers") from None
+    if not (math.isfinite(trial_f) and trial_f == int(trial_f) and trial_f >= 0):
+        raise ValueError(f"trial {v['trial']!r} is not a trial number")
+    if not (math.isfinite(travel) and travel >= 0 and math.isfinite(distance)):
+        raise ValueError(f"travel_time_s {v['travel_time_s']!r} / distance_m {v['distance_m']!r} not finite")
+    if any(v[k] not in ("True", "False") for k in FLAGS):
+        raise ValueError(f"flags {[v[k] for k in FLAGS]} must be True or False")
+    return int(trial_f), TrialResult(travel, distance_m=distance, **{k: v[k] == "True" for k in FLAGS})
 
 
 @dataclass(frozen=True)
@@ -106,7 +128,7 @@ class FnacOptimizer(Node):
         self._lock = threading.Lock()
         self._expected: int | None = None  # the referee's number of the trial in flight
         self._early: dict[int, DiagnosticStatus] = {}  # results that came before the referee's answer
-        self.unmatched = 0
+        self.unmatched = self.refused_results = 0
         start = None
         if p.start:
             doc = yaml.safe_load(resolve_path(p.start).read_text())
@@ -198,15 +220,14 @@ class FnacOptimizer(Node):
             raise TimeoutError(f"no /trial_result for trial {self._expected}")
         if self._stop.is_set():
             raise TrialCancelledError
-        v = values_of(self._result)
-        flag = {k: v[k] == "True" for k in ("completed", "fell", "left_lane", "timed_out")}
-        return TrialResult(float(v["travel_time_s"]), distance_m=float(v["distance_m"]), **flag)
+        return parse_result(self._result)[1]
 
     def _on_result(self, msg: DiagnosticStatus) -> None:
         try:
-            trial = int(float(values_of(msg)["trial"]))
-        except (KeyError, ValueError):
-            self.get_logger().warning("ignored a /trial_result without a trial number", throttle_duration_sec=1.0)
+            trial, _ = parse_result(msg)
+        except ValueError as exc:  # learning data is never made of a malformed result
+            self.refused_results += 1
+            self.get_logger().warning(f"ignored a /trial_result: {exc}", throttle_duration_sec=1.0)
             return
         with self._lock:
             if self._expected is None:  # between the start request and its answer: keep it for a moment
