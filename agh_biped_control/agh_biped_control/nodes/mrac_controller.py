@@ -22,6 +22,7 @@ the adaptation). ``controller`` selects ``mrac``, ``pd`` or ``pi_motor``.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -104,6 +105,7 @@ class MracController(Node):
         self.refused = 0
         self.state_time = 0.0
         self.stale = 0
+        self.unread = 0  # states with a joint the driver could not read
         self.fallbacks_logged: set[tuple[str, ...]] = set()
         self.state_stamp = None  # builtin_interfaces/Time of the state the next command answers
         self.last_cycle_ns: int | None = None  # stamp of the state the last state-triggered cycle ran on
@@ -157,6 +159,12 @@ class MracController(Node):
                                    "adaptation restarted")
 
     def _take(self, msg: JointState, which: str) -> None:
+        if which == "state" and any(map(math.isnan, msg.position)):  # a joint the driver could not read
+            self.unread += 1
+            self.get_logger().warning("a /joint_states with a joint its driver could not read (NaN): no cycle on "
+                                      "it (zero torque once the feedback is stale_timeout old)",
+                                      throttle_duration_sec=1.0)
+            return
         try:
             vec = from_joint_state(msg, AGH)
         except JointMessageError as exc:
@@ -243,8 +251,9 @@ class MracController(Node):
                                                    f"fell back to the baseline: {fb}" if fb else "ok", values))
         cycles, self.cycles_reported = self.cycles - self.cycles_reported, self.cycles
         statuses.append(diagnostics.status("mrac_controller", diagnostics.WARN if self.refused or self.stale
-                                           else diagnostics.OK, "ok",
+                                           or self.unread else diagnostics.OK, "ok",
                                            {"refused_inputs": self.refused, "stale_cycles": self.stale,
+                                            "unread_states": self.unread,
                                             "trigger": self.params.config.trigger, "cycles_last_s": cycles,
                                             "missed_states": self.missed, **self.periods.summary("period")}))
         self.pub_diag.publish(diagnostics.diagnostic_array(self.get_clock().now().to_msg(), *statuses))
