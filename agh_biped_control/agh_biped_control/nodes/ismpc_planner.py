@@ -59,6 +59,7 @@ FOOTSTEPS, COM_REF, ZMP_REF = topics.FOOTSTEPS, topics.COM_REFERENCE, topics.ZMP
 COM_PLAN, ZMP_PLAN, FOOTSTEP_PLAN = topics.COM_PLAN, topics.ZMP_PLAN, topics.FOOTSTEP_PLAN
 ODOM_FRAME = "odom"  # REP-105
 DIVERGED_M = 1.0  # after a failed solve, a CoM this far from the plan's ZMP box centre has run away
+MAX_COAST = 100  # cycles (1 s at 100 Hz) the model coasts over at most; a longer gap is a stop of the clock
 PLAN_SOURCES = ("default", "cmd_vel")
 
 
@@ -167,6 +168,7 @@ class IsmpcPlanner(Node):
         self.create_subscription(Imu, topics.IMU, self._on_imu, topics.STATE_QOS, callback_group=io)
         self._period_ns = round(p.dt * 1e9)
         self._last_slot: int | None = None
+        self.caught_up = 0  # /clock slots this node missed and coasted over
         if self.get_parameter("use_sim_time").value:
             # on sim time it ticks on /clock itself, as gait_generator does (a sim-time timer can fire twice at
             # one lock-step stop and not at the next)
@@ -199,7 +201,15 @@ class IsmpcPlanner(Node):
         ns = RclTime.from_msg(msg.clock).nanoseconds
         slot = ns // self._period_ns
         if slot != self._last_slot:
+            missed = 0 if self._last_slot is None else slot - self._last_slot - 1
             self._last_slot = slot
+            if missed > 0 and self.core.mpc is not None and self.origin_ns is not None:
+                # slots whose /clock this node never saw (it ran late): the model moves on along the last plan,
+                # so the plan's time and the LIP state agree (they drifted apart and the QP went infeasible)
+                self.core.coast(min(missed, MAX_COAST))
+                self.caught_up += missed
+                self.get_logger().warning(f"{missed} cycles late: the model coasted along the last plan "
+                                          f"({self.caught_up} so far)", throttle_duration_sec=5.0)
             self._cycle(ns)
 
     def _on_footsteps(self, msg: Path) -> None:
@@ -364,6 +374,7 @@ class IsmpcPlanner(Node):
                   "solve_max_ms": float(max(ms)) if ms else 0.0, "failures": self.failures,
                   "refused_plans": self.refused, "restarts": self.restarts, "last_status": self.last_status,
                   "odom_used_cycles": self.odom_cycles["used"], "odom_stale_cycles": self.odom_cycles["stale"],
+                  "late_cycles_coasted": self.caught_up,
                   "step_adaptations": self.core.adaptations, "clipped_commands": self.clipped,
                   "walking": self.core.walking}
         level = diagnostics.OK if self.failures == 0 and self.refused == 0 else diagnostics.WARN

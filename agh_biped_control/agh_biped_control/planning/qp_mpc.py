@@ -178,3 +178,16 @@ class LinearMpc:
     def advance(self, state: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The model one step on: ``state`` (2, 3) under the input ``u`` (2,)."""
         return np.asarray(state) @ self.a.T + np.asarray(u)[:, None] * self.b
+
+    def coast(self, state: np.ndarray, steps: int) -> np.ndarray:
+        """``state`` ``steps`` sampling times on along the last plan (cycles that never ran: a late clock).
+
+        The model follows the inputs the last plan had for those instants (zero past its end), as the robot did
+        meanwhile; a later failed solve falls back to what is left of that plan after them.
+        """
+        state = np.asarray(state, dtype=float)
+        for _ in range(max(0, int(steps))):
+            self.shift += 1
+            u = self.previous[:, self.shift] if self.previous is not None and self.shift < self.n else np.zeros(2)
+            state = self.advance(state, u)
+        return state

@@ -155,6 +155,11 @@ class SteppingPlanner:
         self.state = self.mpc.advance(self.state, res.input)
         return StepReport(res, replanned, adapted)
 
+    def coast(self, steps: int) -> None:
+        """Cycles that never ran (a late or skipped clock): the LIP state moves on along the last plan."""
+        if self.mpc is not None:
+            self.state = self.mpc.coast(self.state, steps)
+
     def _next_landing(self, t: float) -> tuple[int, float] | None:
         """Index and time of the next footstep to land, if a swing is under way or comes next."""
         times, n, k = self.plan.times, len(self.plan.times), self._step_index(t)

@@ -61,3 +61,28 @@ def test_without_adaptation_a_push_changes_no_footstep():
     vel = p.state[:, 1] + np.array([0.0, 0.5])
     rep = p.step(t, (p.state[:, 0].copy(), vel))
     assert not rep.adapted and np.allclose(p.plan.positions, before)
+
+
+def _late_walk(coast: bool) -> int:
+    """The AGH's default walk planned with every third cycle late by two periods; QP failures."""
+    from agh_biped_control.planning.footsteps import default_plan
+
+    p = SteppingPlanner(limits=StepLimits(step_time=0.5, t_ss=0.3, t_start=1.0, width=0.2, max_length=0.1,
+                                          max_lateral=0.05, max_turn=0.3, foot_size=0.1), dt=0.01, horizon=2.0,
+                        h_com=0.6)
+    p.reset(default_plan(n_steps=20, stride=0.1, width=0.2, step_time=0.5, t_ss=0.3, t_start=1.0, foot_size=0.1,
+                         start_time=0.0))
+    failures, k = 0, 0
+    while k * 0.01 < 8.0:
+        late = 2 if k % 3 == 2 else 0  # the clock moved on three periods; this cycle saw only the last
+        if late and coast:
+            p.coast(late)
+        k += late
+        failures += not p.step(k * 0.01).result.ok
+        k += 1
+    return failures
+
+
+def test_cycles_a_late_clock_skipped_are_coasted_along_the_last_plan():
+    assert _late_walk(coast=False) > 0  # the plan's time ran ahead of the model: infeasible QPs
+    assert _late_walk(coast=True) == 0
