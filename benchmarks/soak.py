@@ -11,7 +11,9 @@ own process, as deployed, on sim time.
 ``dynamixel_driver`` (``sim_bridge interface:=dynamixel``: Protocol 1.0 on a pty), ``gait_generator``, ``leg_ik``,
 ``course_referee`` and ``fnac_optimizer`` running FNAC trial after trial through the graph, with ``record``
 recording every topic; and the AGH rig through ``gyems_driver`` (``interface:=gyems``: an slcan adapter on a pty,
-real-time factor 0.2 as ``mrac_rig_driver.yaml``) under ``gait_reference`` and ``mrac_controller``.
+real-time factor 0.2 as ``mrac_rig_driver.yaml``) under ``gait_reference`` (amplitude 0.6, as in ``agh``) and
+``mrac_controller`` with its PD baseline (MRAC through that bus-limited loop falls back to the baseline in its
+start transient, an ERROR each joint: issue 25's loop; MRAC itself soaks in ``agh``).
 
 Groups run one after another (``--sequence``, default ``bioloid,agh;drivers``); the graphs of a group at the same
 time, each on its own domain (from ``SOAK_DOMAIN_ID``, default 95), a loaded machine, as a robot PC is. Per node:
@@ -83,8 +85,11 @@ def graph(robot: str, out: Path) -> list[NodeSpec]:
                          parameters=[f"{pkg}agh_biped_control/config/agh_motors.yaml"],
                          overrides={"interface": "slcan", "channel": dev, "reply_timeout": 0.02, "rate": 80.0,
                                     "interface_options": "sleep_after_open=0.05,timeout=0.0001"}, wait_for=dev),
-                NodeSpec("agh_biped_control", "gait_reference", overrides={"rate": 400.0}),
-                NodeSpec("agh_biped_control", "mrac_controller", overrides={"rate": 400.0})]
+                NodeSpec("agh_biped_control", "gait_reference", overrides={"amplitude": 0.6, "rate": 400.0}),
+                # the PD baseline: this graph soaks the driver and its bus; MRAC through the bus-limited driver loop
+                # falls back in its start transient (4 errors in 2 minutes: issue 25's loop), MRAC itself soaks
+                # in the agh graph
+                NodeSpec("agh_biped_control", "mrac_controller", overrides={"rate": 400.0, "controller": "pd"})]
     if robot == "bioloid":
         return [NodeSpec("biped_sim_bridge", "sim_bridge", parameters=[f"{pkg}biped_sim_bridge/config/bioloid.yaml"],
                          overrides={"lockstep_period": 0.02}),
