@@ -201,14 +201,14 @@ def stop_after():
 
 @pytest.fixture
 def start_node(ros_env):
-    """Start a node module as its own process (as deployed): ``start_node(module, name=value, ...)``.
+    """Start a node module as its own process (as deployed): ``start_node(module, *arguments, name=value, ...)``.
 
     Every process is stopped with SIGINT after the test and must exit cleanly (status 0).
     """
     procs: list[Child] = []
 
-    def start(module: str, **params) -> Child:
-        args = [sys.executable, "-m", module, "--ros-args"]
+    def start(module: str, *arguments: str, **params) -> Child:
+        args = [sys.executable, "-m", module, *arguments, "--ros-args"]
         for k, v in params.items():
             args += ["-p", f"{k}:={v}"]
         procs.append(Child(args, ros_env))

@@ -38,6 +38,8 @@ NODES = {  # node -> (module, parameters, joint names its inputs use)
     "mrac_controller": ("agh_biped_control.nodes.mrac_controller", {}, AG),
     "foxglove_bridge": ("biped_msgs_py.nodes.foxglove_bridge", {"port": 0}, BIO),
     "state_publisher": ("biped_msgs_py.nodes.state_publisher", {}, BIO),
+    "record": ("biped_msgs_py.tools.record", {}, BIO),
+    "play": ("biped_msgs_py.tools.play", {}, BIO),
 }
 NOT_FUZZED_SERVICES = {"~/unplug"}  # sim_bridge's device cable: pulling it is what it is for
 DEATH_MARKS = (CALLBACK_FAILED, "Exception in '", "Traceback (most recent call last)")
@@ -76,6 +78,20 @@ def devices(request):
     yield make
     for d in made:
         d.close()
+
+
+def _a_recording(folder):
+    """A short recording for ``play`` to loop."""
+    from std_msgs.msg import String
+
+    from biped_msgs_py.bag.writer import BagWriter, qos_yaml
+
+    w = BagWriter(folder)
+    w.add_topic("/chatter", "std_msgs/msg/String", qos_yaml([]))
+    for i in range(20):
+        w.write_message("/chatter", String(data=str(i)), 50_000_000 * i)
+    w.close()
+    return folder
 
 
 def _stable_interfaces(ros, probe, node: str) -> tuple[list, list]:
@@ -124,9 +140,14 @@ def _answered(pending: list, quiet_s: float = 3.0, limit_s: float = 30.0) -> int
 def test_no_message_or_request_ends_the_node(node, ros, start_node, devices, tmp_path):
     module, params, names = NODES[node]
     params = {**params, **devices(node)}
+    arguments: list[str] = []
     if node == "fnac_optimizer":
         params["log_path"] = str(tmp_path / "trials.jsonl")
-    proc = start_node(module, **params)
+    if node == "record":
+        arguments = ["-o", str(tmp_path / "bag")]
+    if node == "play":
+        arguments = [str(_a_recording(tmp_path / "rec")), "--loop"]
+    proc = start_node(module, *arguments, **params)
     probe = ros.node("fuzzer")
     alive = probe.create_client(GetParameters, f"/{node}/get_parameters")
     ros.wait_for(lambda: alive.wait_for_service(timeout_sec=0.2), timeout=30.0, what=f"{node} up")
