@@ -161,6 +161,7 @@ class MracController(Node):
     def _take(self, msg: JointState, which: str) -> None:
         if which == "state" and any(map(math.isnan, msg.position)):  # a joint the driver could not read
             self.unread += 1
+            self.refused += 1  # refused all the same; a warning, since a driver says so on purpose
             self.get_logger().warning("a /joint_states with a joint its driver could not read (NaN): no cycle on "
                                       "it (zero torque once the feedback is stale_timeout old)",
                                       throttle_duration_sec=1.0)

@@ -166,9 +166,9 @@ def run_cmd(args: list[str]) -> int:
 
 
 def bag_cmd(args: list[str]) -> int:
-    tools = {"record": "record", "play": "play", "info": "bag_info"}
+    tools = {"record": "record", "play": "play", "info": "bag_info", "reindex": "bag_reindex"}
     if not args or args[0] not in tools:
-        raise CliError("usage: ros2 bag record -o PATH [TOPIC ...] | play BAG [...] | info BAG")
+        raise CliError("usage: ros2 bag record -o PATH [TOPIC ...] | play BAG [...] | info BAG | reindex BAG")
     return exec_tool(find_executable("biped_msgs_py", tools[args[0]]), args[1:])
 
 

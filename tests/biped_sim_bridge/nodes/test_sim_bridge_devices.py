@@ -57,7 +57,10 @@ def test_the_dynamixel_driver_drives_the_simulated_bioloid_and_fails_safe(ros, s
     link = tmp_path / "dxl"
     start_node("biped_sim_bridge.nodes.sim_bridge", robot="bioloid", interface="dynamixel", device_link=str(link))
     _wait_link(ros, link)
-    start_node("bioloid_gait.nodes.dynamixel_driver", port=str(link), command_timeout=0.5, watchdog_action=action)
+    # each joint's watchdog runs from the activation: torque_off gets long enough for the 1 Hz diagnostics to show
+    # every servo on before the silence switches them off
+    start_node("bioloid_gait.nodes.dynamixel_driver", port=str(link), watchdog_action=action,
+               command_timeout=3.0 if action == "torque_off" else 0.5)
     probe = Probe(ros)
     ros.wait_for(lambda: probe.js and probe.odom, what="joint states and odometry")
     # one publisher of the joint states and one taker of the commands: the driver, as on the robot
