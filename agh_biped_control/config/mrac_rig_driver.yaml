@@ -26,8 +26,10 @@ nodes:
     parameters: [package://agh_biped_control/config/agh_motors.yaml]
     # python-can's slcan waits up to its port timeout (default 1 ms) for each byte it polls, and the driver
     # polls for late replies before each request: 0.1 ms makes a cycle 5 ms instead of 13 (wall)
+    # missed_replies_limit: the emulated adapter answers from the simulator's process, which stalls for a second or
+    # more while it starts and on a loaded machine; 25 cycles in a row (the default, 0.3 s here) failed the driver
     overrides: {interface: slcan, channel: "{output_dir}/dev/can", reply_timeout: 0.02, rate: 80.0,
-                interface_options: "sleep_after_open=0.05,timeout=0.0001"}
+                interface_options: "sleep_after_open=0.05,timeout=0.0001", missed_replies_limit: 400}
     wait_for: "{output_dir}/dev/can"
     required: true
   - package: agh_biped_control
