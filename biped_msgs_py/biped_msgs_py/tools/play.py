@@ -95,7 +95,8 @@ class Player(Node):
         t0_ns: int | None = None
         next_clock = 0.0
         for m in schedule(self.bag, topics=self.topics, start=self.start, rate=self.rate):
-            if t0_ns is None:
+            if t0_ns is None:  # the playback's time starts now, not while the recording was being read
+                wall0 = time.monotonic()
                 t0_ns = m.log_time_ns - round(m.wall_offset * self.rate * NS_PER_S)
             while True:  # until the message is due, with /clock ticks in between
                 now = time.monotonic() - wall0
