@@ -38,14 +38,19 @@ def test_a_run_writes_its_records_and_updates_as_often_as_configured(tmp_path):
         TrainConfig(updates_per_step=0)
 
 
-def test_resume_continues_the_counters_and_the_records(tmp_path):
-    cfg = {**SMALL, "eval_every": 10_000}
-    first = Trainer(TrainConfig(**cfg, steps=250), tmp_path, log=lambda *_: None)
+def _first_run(cfg: dict, out) -> int:
+    """250 steps into ``out`` (a run to resume); the episodes it logged."""
+    first = Trainer(TrainConfig(**cfg, steps=250), out, log=lambda *_: None)
     try:
         first.run()
-        episodes = first.episodes
+        return first.episodes
     finally:
         first.close()
+
+
+def test_resume_continues_the_counters_and_the_records(tmp_path):
+    cfg = {**SMALL, "eval_every": 10_000}
+    episodes = _first_run(cfg, tmp_path)
     n_rows = len(rows(tmp_path / "progress.csv"))
     second = Trainer(TrainConfig(**cfg, steps=500), tmp_path, resume=True, log=lambda *_: None)
     try:
@@ -59,12 +64,7 @@ def test_resume_continues_the_counters_and_the_records(tmp_path):
 
 def test_a_resume_drops_the_rows_logged_after_the_checkpoint(tmp_path):
     cfg = {**SMALL, "eval_every": 10_000}
-    first = Trainer(TrainConfig(**cfg, steps=250), tmp_path, log=lambda *_: None)
-    try:
-        first.run()
-        episodes = first.episodes
-    finally:
-        first.close()
+    episodes = _first_run(cfg, tmp_path)
     with open(tmp_path / "progress.csv", "a") as f:  # an episode logged after the checkpoint, then a kill
         f.write(f"{episodes + 1},300,1.0,0.1,0.5,1,0.0,100.0,9.9\n{episodes + 2},31")
     said = []
