@@ -28,7 +28,7 @@ ros_environment()
 
 from bioloid_gait.course.trials import TrialRunner  # noqa: E402
 from bioloid_gait.gait.sinusoid import GaitParams  # noqa: E402
-from biped_msgs_py.bag import load_bag, tracking_rms  # noqa: E402
+from biped_msgs_py.bag import load_bag, tracking_rms, unread_share  # noqa: E402
 
 
 def _graph(path: Path, out: Path) -> str:
@@ -82,8 +82,10 @@ def agh() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = _graph(REPO / "agh_biped_control/config/mrac_rig_driver.yaml", Path(tmp))
         rms = tracking_rms(Path(tmp) / "bag", since=2.0)
+        unread = unread_share(Path(tmp) / "bag", since=2.0)
         js = load_bag(Path(tmp) / "bag", ["/joint_states"])["/joint_states"]
         return {"tracking_rms_rad": [round(float(r), 4) for r in rms], "fell_back": "fell back" in out,
+                "states_unread_share": [round(float(u), 4) for u in unread],
                 "driver_cycles_per_sim_s": round(_rate(js.stamp, 1.0), 1), "real_time_factor": 0.2}
 
 

@@ -13,12 +13,13 @@ next stop is the next multiple).
 
 When the period is not a whole number of physics steps the stops fall on the steps in a pattern that
 repeats every ``cycle`` stops (20 ms at 240 Hz: 5, 5, 5, 5, 4 steps apart, every fifth stop on a multiple
-of 0.1 s); :attr:`LockStep.aligned` marks the stops where it starts again, so a run restarted there
-meets the same pattern as one started at t = 0.
+of 0.1 s); :attr:`LockStep.aligned` marks the stops where it starts again (and the bridge's publications
+with it, see :func:`step_cycle`), so a run restarted there meets the same pattern as one started at t = 0.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Generic, TypeVar
@@ -28,10 +29,20 @@ __all__ = ["LockStep", "Offer", "step_cycle"]
 C = TypeVar("C")
 
 
-def step_cycle(period: float, physics_rate: float) -> int:
-    """Stops after which the steps between stops repeat: the denominator of ``period * physics_rate``."""
-    ratio = Fraction(period).limit_denominator(10**6) * Fraction(physics_rate).limit_denominator(10**6)
-    return ratio.limit_denominator(1000).denominator
+def step_cycle(period: float, physics_rate: float, publish_every: int = 1) -> int:
+    """Stops after which the steps between stops repeat, and with them what is published at each step.
+
+    The pattern of steps between stops repeats every ``d`` stops, ``d`` the denominator of ``period *
+    physics_rate``; a bridge that publishes on every ``publish_every``-th step (the least common multiple of its
+    publication periods, in steps) meets the same publications again only where the step count is a multiple of
+    that too. A trial started at such a stop samples the robot at the same instants as one started at t = 0.
+    """
+    ratio = (Fraction(period).limit_denominator(10**6) * Fraction(physics_rate).limit_denominator(10**6)
+             ).limit_denominator(1000)
+    if publish_every < 1:
+        raise ValueError(f"publish_every must be a positive number of steps, not {publish_every}")
+    steps = ratio.numerator  # physics steps in ratio.denominator stops
+    return ratio.denominator * (publish_every // math.gcd(steps, publish_every))
 
 
 class Offer:

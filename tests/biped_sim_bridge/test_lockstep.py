@@ -33,6 +33,18 @@ def test_step_cycle_is_where_the_pattern_of_steps_repeats(period, rate, cycle):
     assert step_cycle(period, rate) == cycle
 
 
+@pytest.mark.parametrize(("period", "rate", "every", "cycle"), [(0.0125, 240.0, 2, 2), (0.0125, 240.0, 3, 1),
+                                                                (0.0125, 240.0, 4, 4), (0.02, 240.0, 2, 5),
+                                                                (0.02, 240.0, 8, 5), (0.02, 240.0, 7, 35),
+                                                                (0.025, 240.0, 2, 1)])
+def test_step_cycle_also_waits_for_the_publications_to_start_again(period, rate, every, cycle):
+    # 12.5 ms at 240 Hz is 3 steps a stop; a state published every 2nd step repeats its phase every 2 stops
+    # (6 steps): a trial started at the stop of step 3 would see its states one step earlier than one at step 6
+    assert step_cycle(period, rate, every) == cycle
+    steps = round(cycle * period * rate)
+    assert steps % every == 0 and abs(cycle * period * rate - steps) < 1e-9
+
+
 def test_aligned_stops_are_every_cycle_th_multiple():
     lock = LockStep(20 * MS, cycle=5)
     aligned = []

@@ -18,7 +18,7 @@ from rclpy.serialization import deserialize_message
 from biped_msgs_py.bag.files import bag_files, read_messages
 from biped_msgs_py.msgdefs import message_class
 
-__all__ = ["TopicData", "bag_file", "load_bag"]
+__all__ = ["TopicData", "bag_file", "load_bag", "tracking_rms", "unread_share"]
 
 NUMERIC = (int, float, bool)
 
@@ -111,12 +111,32 @@ def tracking_rms(path: str | Path, *, since: float, state: str = "/joint_states"
     """Per joint RMS (rad) of the recorded joint states against the reference, interpolated at their stamps.
 
     Only states stamped at least ``since`` s after the first one and no later than the last reference count.
-    Both topics are ``sensor_msgs/JointState`` with the joints in the same order.
+    Both topics are ``sensor_msgs/JointState`` with the joints in the same order. A state its driver could not
+    read (NaN: the device missed a reply) is not a tracking error and is left out; :func:`unread_share` counts
+    them. A joint never read is NaN.
     """
+    y, r_at = _states_and_reference(path, since, state, reference)
+    err = y - r_at
+    read = np.isfinite(err)
+    n = read.sum(axis=0)
+    sq = np.where(read, err, 0.0) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.sqrt(sq.sum(axis=0) / n)
+
+
+def unread_share(path: str | Path, *, since: float, state: str = "/joint_states",
+                 reference: str = "/joint_reference") -> np.ndarray:
+    """Per joint share (0..1) of the states :func:`tracking_rms` counts that the driver could not read (NaN)."""
+    y, _ = _states_and_reference(path, since, state, reference)
+    return np.isnan(y).mean(axis=0)
+
+
+def _states_and_reference(path: str | Path, since: float, state: str, reference: str) -> tuple[np.ndarray,
+                                                                                             np.ndarray]:
     data = load_bag(path, [state, reference])
     ref, js = data[reference], data[state]
     r = np.array([m.position for m in ref.messages])
     y = np.array([m.position for m in js.messages])
     keep = (js.stamp >= js.stamp[0] + since) & (js.stamp <= ref.stamp[-1])
     r_at = np.column_stack([np.interp(js.stamp[keep], ref.stamp, r[:, k]) for k in range(r.shape[1])])
-    return np.sqrt(np.mean((y[keep] - r_at) ** 2, axis=0))
+    return y[keep], r_at

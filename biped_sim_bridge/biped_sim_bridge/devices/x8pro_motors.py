@@ -31,9 +31,10 @@ V3_FLAGS = {"stall": 0x0002, "low_voltage": 0x0004, "over_voltage": 0x0008, "ove
 class X8ProSim:
     """One simulated motor.
 
-    Output shaft with inertia ``inertia`` (kg m^2) and viscous ``damping`` (N m s/rad), torque
-    constant ``kt`` (N m/A at the output), ``gear`` ratio, 24 V supply. An ``external`` motor (a twin's,
-    see :mod:`.x8pro_twin`) does not move by itself: its shaft is the simulated joint's, set from outside;
+    Output shaft with inertia ``inertia`` (kg m^2), viscous ``damping`` (N m s/rad) and a constant
+    ``load`` torque on it (N m, e.g. a leg's weight on a bench; 0 by default), torque constant ``kt``
+    (N m/A at the output), ``gear`` ratio, 24 V supply. An ``external`` motor (a twin's, see
+    :mod:`.x8pro_twin`) does not move by itself: its shaft is the simulated joint's, set from outside;
     :meth:`step` then runs the firmware only (watchdog, loops, current, heat).
     """
 
@@ -43,6 +44,7 @@ class X8ProSim:
     kt: float = 2.6
     inertia: float = 0.02
     damping: float = 0.1
+    load: float = 0.0
     max_current: float = 32.0
     theta: float = 0.0
     omega: float = 0.0
@@ -74,7 +76,7 @@ class X8ProSim:
             iq = 0.0
         self.current = max(-self.max_current, min(self.max_current, iq))
         if not self.external:
-            torque = self.kt * self.current - self.damping * self.omega
+            torque = self.kt * self.current - self.damping * self.omega - self.load
             self.omega += dt * torque / self.inertia
             self.theta += dt * self.omega
         self.temperature += dt * (0.02 * self.current ** 2 - (self.temperature - 30.0) / 200.0)

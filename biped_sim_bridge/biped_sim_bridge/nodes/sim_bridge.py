@@ -40,7 +40,8 @@ seeded run stays deterministic.
 ``~/pause`` (std_srvs/SetBool) stops the simulation, no steps and no ``/clock``, until it is called with
 ``false``; latched ``~/paused`` (std_msgs/Bool) says when a pause is in effect. In lock-step a pause takes
 effect at a stop once that stop's command has arrived, so every clock published has been acted on, and at
-a stop where the steps between stops start their pattern again (:attr:`~biped_sim_bridge.lockstep.LockStep.aligned`);
+a stop where the steps between stops and the publications start their pattern again
+(:attr:`~biped_sim_bridge.lockstep.LockStep.aligned`);
 a ``~/reset`` then ends that stop without the command, and the held robot's first command after the resume
 is the next stop's. That is how ``course_referee`` starts a trial the same way every time.
 """
@@ -159,7 +160,9 @@ class SimBridge(Node):
         self.msgs = StateMessages(self.spec.joint_names)
         self.clock_every = max(1, round(self.world.physics_rate / cfg.clock_rate)) if cfg.clock_rate else 1
         self.lock: LockStep[JointVector] | None = (
-            LockStep(round(cfg.lockstep_period * 1e9), step_cycle(cfg.lockstep_period, self.world.physics_rate))
+            LockStep(round(cfg.lockstep_period * 1e9),
+                     step_cycle(cfg.lockstep_period, self.world.physics_rate,
+                                math.lcm(self.publish_every, self.body_every, self.clock_every)))
             if cfg.lockstep_period > 0 else None)
         self._waiting_since: float | None = None  # wall time the bridge began waiting at a stop
         self._repeats = 0  # how often this stop's state went out again

@@ -4,7 +4,7 @@ import sys
 import numpy as np
 import pytest
 
-from biped_msgs_py.bag import tracking_rms
+from biped_msgs_py.bag import tracking_rms, unread_share
 from biped_msgs_py.resources import share_path
 
 
@@ -18,5 +18,9 @@ def test_the_agh_rig_follows_the_normative_gait_through_the_gyems_driver_and_its
     assert res.returncode == 0, res.stdout[-3000:]
     assert "port lost" not in res.stdout, res.stdout[-3000:]  # the driver stops before the bridge's bus goes
     rms = tracking_rms(tmp_path / "bag", since=2.0)  # sim s: the graph runs 6 s of sim time (real-time factor 0.2)
-    print("tracking RMS per joint, rad:", np.round(rms, 4))
+    unread = unread_share(tmp_path / "bag", since=2.0)
+    print("tracking RMS per joint, rad:", np.round(rms, 4), "states unread:", np.round(unread, 4))
+    # a reply the emulated adapter gives more than reply_timeout (20 ms) late, while the simulator's process is
+    # busy, is a NaN state (the driver never shows a stale value as fresh): rare, and not a tracking error
+    assert np.all(unread < 0.05), unread
     assert np.all(rms < 0.15), rms  # the direct path (sim_bridge's topics, 200 Hz): 0.06-0.10 rad

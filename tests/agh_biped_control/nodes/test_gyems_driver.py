@@ -249,10 +249,13 @@ def test_a_position_move_is_always_speed_limited_and_current_limited(ros, adapte
     probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), position=[0.0], velocity=[0.0])))
     ros.wait_for(lambda: motors.motors[1].mode == "position", what="position mode")
     assert motors.motors[1].max_speed == pytest.approx(math.radians(1.0 / gear), rel=0.01)  # 1 dps, never "no limit"
+    # l_knee carries a load: its move needs 0.19 A (0.5 N m at 2.6 N m/A) all along, above max_current 0.1 A
+    # (not only its first few ms, which a driver cycle late on a loaded machine would not see)
+    motors.motors[2].load = 0.5
     probe.cmd.publish(to_joint_trajectory(JointVector(("l_knee",), position=[1.5])))  # no speed given
-    ros.wait_for(lambda: motors.motors[2].mode == "position", what="position mode")
+    ros.wait_for(lambda: motors.motors[2].motion_commands > 0, what="the move sent")
     assert motors.motors[2].max_speed == pytest.approx(1.0, rel=0.02)  # max_velocity, rad/s at the joint
-    # the start of that move needs more than 0.1 A: the motor is switched off and it is reported
+    # the motor is switched off and it is reported
     ros.wait_for(lambda: motors.motors[2].mode == "off" and int(probe.value("current_limit_trips") or 0) >= 1,
                  what="a position move above max_current switched off")
 
