@@ -16,7 +16,9 @@ real-time factor 0.2 as ``mrac_rig_driver.yaml``) under ``gait_reference`` (ampl
 start transient, an ERROR each joint: issue 25's loop; MRAC itself soaks in ``agh``).
 
 Groups run one after another (``--sequence``, default ``bioloid,agh;drivers``); the graphs of a group at the same
-time, each on its own domain (from ``SOAK_DOMAIN_ID``, default 95), a loaded machine, as a robot PC is. Per node:
+time, each on its own domain (from ``SOAK_DOMAIN_ID``, default 95), a loaded machine, as a robot PC is; but the
+two graphs of ``drivers`` one after the other (30 minutes each: every emulated device answers from its
+simulator's process, and two at once starved both). Per node:
 resident memory (``VmRSS``) after a warm-up minute and at the end, ``[ERROR]`` log lines and tracebacks,
 refusals it reports on ``/diagnostics``, the worst level of its diagnostics, and whether it exited early.
 Goal (issues 14, 23): 30 minutes, RSS growth <= 5 MB per node, 0 errors, 0 node deaths; the script checks
@@ -84,7 +86,8 @@ def graph(robot: str, out: Path) -> list[NodeSpec]:
                 NodeSpec("agh_biped_control", "gyems_driver",
                          parameters=[f"{pkg}agh_biped_control/config/agh_motors.yaml"],
                          overrides={"interface": "slcan", "channel": dev, "reply_timeout": 0.02, "rate": 80.0,
-                                    "interface_options": "sleep_after_open=0.05,timeout=0.0001"}, wait_for=dev),
+                                    "interface_options": "sleep_after_open=0.05,timeout=0.0001",
+                                    "missed_replies_limit": 400}, wait_for=dev),  # as mrac_rig_driver.yaml
                 NodeSpec("agh_biped_control", "gait_reference", overrides={"amplitude": 0.6, "rate": 400.0}),
                 # the PD baseline: this graph soaks the driver and its bus; MRAC through the bus-limited driver loop
                 # falls back in its start transient (4 errors in 2 minutes: issue 25's loop), MRAC itself soaks
@@ -206,6 +209,10 @@ def soak(robot: str, minutes: float, domain: int) -> dict:
 
 
 GROUPS = {"bioloid": ["bioloid"], "agh": ["agh"], "drivers": ["drivers_bioloid", "drivers_agh"]}
+# the graphs of these keys run one after another: each emulated device answers from its simulator's process, and
+# two driver graphs at once starved both (the Bioloid's driver made 10 passes a second instead of 70, its trials
+# fell and overloaded the simulated servos; the slcan pty filled while the AGH's simulator stalled)
+ONE_AFTER_ANOTHER = {"drivers"}
 
 
 def merge(parts: dict[str, dict]) -> dict:
@@ -253,11 +260,17 @@ def main() -> int:
         graphs = [(k, g) for k in keys for g in GROUPS[k]]
         parts: dict[str, dict] = {}
 
-        def run(name: str, dom: int, into: dict = parts) -> None:
-            into[name] = soak(name, minutes, dom)
+        def run(names: list[str], dom: int, into: dict = parts) -> None:
+            for i, name in enumerate(names):
+                into[name] = soak(name, minutes, dom + i)
 
-        threads = [threading.Thread(target=run, args=(g, domain + i)) for i, (_, g) in enumerate(graphs)]
-        domain += len(graphs)
+        batches = [[g] for k in keys if k not in ONE_AFTER_ANOTHER for g in GROUPS[k]]
+        batches += [GROUPS[k] for k in keys if k in ONE_AFTER_ANOTHER]
+        threads, dom = [], domain
+        for batch in batches:
+            threads.append(threading.Thread(target=run, args=(batch, dom)))
+            dom += len(batch)
+        domain = dom
         for t in threads:
             t.start()
         for t in threads:

@@ -11,7 +11,10 @@ offered (depth, reliability; latched topics transient local). ``--rate`` scales 
 so nodes with ``use_sim_time`` run on the bag; the recording's own ``/clock``, if any, is then not replayed.
 ``--delay S`` waits S seconds before playing; ``--wait-for-subscribers`` (ours) waits until every topic's
 publisher has a subscriber (at most 10 s), so a recorder or node started just before misses nothing. Ctrl-C stops
-at once and cleanly; at the end (without ``--loop``) it says what it sent and exits.
+at once and cleanly; at the end (without ``--loop``) it waits until every subscriber of a reliable topic has
+acknowledged what was sent (at most 5 s, as ``ros2 bag play --wait-for-all-acked``: a message the transport
+must send again, to a reader that matched late or lost a packet, is not lost when the player exits), says what
+it sent and exits.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import threading
 import time
 from pathlib import Path
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -36,6 +40,7 @@ from biped_msgs_py.stamps import NS_PER_S
 __all__ = ["Player", "main"]
 
 SUBSCRIBER_WAIT_S = 10.0
+ACKED_WAIT_S = 5.0  # at the end: every reliable reader has what was sent
 
 
 class Player(Node):
@@ -84,6 +89,7 @@ class Player(Node):
                 self._play_once()
                 if not self.loop:
                     break
+            self._wait_for_all_acked()
         finally:
             if not self._stop.is_set():
                 n = sum(self.sent.values())
@@ -115,6 +121,15 @@ class Player(Node):
                 return
             self.pubs[m.topic].publish(m.data)  # the recorded CDR bytes as they are
             self.sent[m.topic] += 1
+
+    def _wait_for_all_acked(self) -> None:
+        end = time.monotonic() + ACKED_WAIT_S
+        for topic, pub in self.pubs.items():
+            if self._stop.is_set() or not self.sent[topic] or pub.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+                continue
+            if not pub.wait_for_all_acked(Duration(seconds=max(0.0, end - time.monotonic()))):
+                self.get_logger().warning(f"{topic}: not every subscriber acknowledged what was sent "
+                                          f"within {ACKED_WAIT_S:g} s")
 
     def _publish_clock(self, t_ns: int) -> None:
         msg = Clock()
