@@ -19,6 +19,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>python3-can</exec_depend>
 
   <!-- Not in rosdep on Jazzy: pip install pybullet (see docs/tools.md, robot PC) -->
 
