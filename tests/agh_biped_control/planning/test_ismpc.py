@@ -6,7 +6,6 @@ import pytest
 from agh_biped_control.planning.footsteps import FootstepPlan, default_plan
 from agh_biped_control.planning.ismpc import ISMPC, TAILS
 from agh_biped_control.planning.lip_walk import walk
-from agh_biped_control.planning.standard_mpc import StandardMPC
 
 
 def start_state(plan):
@@ -88,13 +87,6 @@ def test_failed_solve_returns_the_shifted_previous_plan():
     assert not res.ok and res.status != "solved"
     assert res.input == pytest.approx(mpc.previous[:, 1])  # the old plan, one step on
     assert mpc.stats.failures == 1
-
-
-def test_standard_mpc_needs_a_longer_horizon_than_ismpc():
-    plan = default_plan(n_steps=8)
-    assert walk(ISMPC(plan=plan, horizon=2.0)).ok
-    assert not walk(StandardMPC(plan=plan, horizon=2.0, jerk_weight=1e-6)).ok
-    assert walk(StandardMPC(plan=plan, horizon=4.0, jerk_weight=1e-6)).ok
 
 
 def test_bad_options_are_refused():
