@@ -29,9 +29,13 @@ def small_actor(path, layout=LAYOUT, gain=30.0):
     return agent
 
 
-def constant_inputs(ros, q, contacts=None):
-    """A probe that streams constant joint states and odometry (and foot forces ``contacts``, N) for 1.5 s;
-    returns the commands it saw."""
+def _live(cmds) -> list:
+    return [c for c in cmds if any(c.points[0].effort)]
+
+
+def constant_inputs(ros, q, contacts=None, live: int = 1):
+    """A probe that streams constant joint states and odometry (and foot forces ``contacts``, N) at 100 Hz
+    until the agent has sent ``live`` commands with torque; returns the commands it saw."""
     probe = ros.node()
     cmds = []
     probe.create_subscription(JointTrajectory, topics.JOINT_COMMANDS, cmds.append, 500)
@@ -48,8 +52,8 @@ def constant_inputs(ros, q, contacts=None):
     js = to_joint_state(JointVector(AGH.joint_names, q, [0.0] * 4))
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
-    t_end = time.monotonic() + 1.5
-    while time.monotonic() < t_end:
+
+    def publish() -> None:
         stamp = probe.get_clock().now().to_msg()  # stamped as a driver stamps its state: the agent acts on stamps
         for msg in (js, odom, *(m for _, m in feet)):
             msg.header.stamp = stamp
@@ -57,7 +61,12 @@ def constant_inputs(ros, q, contacts=None):
         pub_odom.publish(odom)
         for pub, msg in feet:
             pub.publish(msg)
-        time.sleep(0.01)
+
+    stream = probe.create_timer(0.01, publish)
+    try:
+        ros.wait_for(lambda: len(_live(cmds)) >= live, timeout=30.0, what=f"{live} commands with torque")
+    finally:
+        stream.cancel()
     return cmds
 
 
@@ -118,9 +127,8 @@ def test_the_gait_clock_runs_from_the_first_cycle(ros, start_node, tmp_path):
     agent = small_actor(tmp_path / "clock.npz", layout, gain=4.0)  # unsaturated: each angle its own torques
     start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "clock.npz"))
     q = [0.1, 0.2, -0.3, 0.7]
-    cmds = constant_inputs(ros, q)
-    live = np.array([c.points[0].effort for c in cmds if any(c.points[0].effort)])
-    assert len(live) > 40  # 1.5 s at 50 Hz, less discovery
+    cmds = constant_inputs(ros, q, live=50)  # a second at 50 Hz
+    live = np.array([c.points[0].effort for c in _live(cmds)])
     # every command is the actor's answer to the constant state at some clock angle: recover the angles
     angles = np.linspace(0.0, 2 * np.pi, 7200, endpoint=False)
     obs = np.tile(np.array([0, 0, 0, 0, 0, *q, 0, 0, 0, 0, 0, 0], dtype=np.float32), (angles.size, 1))
@@ -139,7 +147,7 @@ def test_foot_contacts_enter_the_observation(ros, start_node, tmp_path):
     agent = small_actor(tmp_path / "feet.npz", layout, gain=4.0)
     start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "feet.npz"))
     q = [0.1, 0.2, -0.3, 0.7]
-    cmds = constant_inputs(ros, q, contacts=(40.0, 2.0))  # left foot down, right one (2 N < 5 N) in the air
+    cmds = constant_inputs(ros, q, contacts=(40.0, 2.0), live=10)  # left foot down, right one (2 N < 5 N) up
     live = [c for c in cmds if any(c.points[0].effort)]
     assert live
     obs = np.array([0, 0, 0, 0, 0, *q, 0, 0, 0, 0, 1.0, 0.0], dtype=np.float32)
@@ -154,9 +162,8 @@ def test_the_stance_state_runs_on_the_contacts(ros, start_node, tmp_path):
     agent = small_actor(tmp_path / "stance.npz", layout, gain=4.0)
     start_node("agh_biped_control.nodes.ddpg_agent", actor=str(tmp_path / "stance.npz"))
     q = [0.1, 0.2, -0.3, 0.7]
-    cmds = constant_inputs(ros, q, contacts=(40.0, 0.0))  # the left foot down, the right one never lands
-    live = np.array([c.points[0].effort for c in cmds if any(c.points[0].effort)])
-    assert len(live) > 40
+    cmds = constant_inputs(ros, q, contacts=(40.0, 0.0), live=50)  # the left foot down, the right one never lands
+    live = np.array([c.points[0].effort for c in _live(cmds)])
     # recover (stance_left, stance_time) behind every command from a table of the actor's answers
     grid = [(left, t) for left in (1.0, 0.0) for t in np.linspace(0.0, 0.34, 341)]
     obs = np.array([[0, 0, 0, 0, 0, *q, 0, 0, 0, 0, 1.0, 0.0, left, t] for left, t in grid], dtype=np.float32)

@@ -44,6 +44,14 @@ class Probe:
     def value(self, key, name="gyems_driver"):
         return latest_value(self.diag, key, name)
 
+    def stream_until(self, ros, msg, predicate, what: str, period: float = 0.05) -> None:
+        """Publish ``msg`` every ``period`` s (a controller's stream) until ``predicate()``."""
+        stream = self.node.create_timer(period, lambda: self.cmd.publish(msg))
+        try:
+            ros.wait_for(predicate, what=what)
+        finally:
+            stream.cancel()  # not destroyed from this thread while the executor may be waiting on it
+
 
 def test_effort_and_position_commands_watchdog_and_off_on_sigint(ros, adapter, start_node):
     motors, _, _ = adapter
@@ -56,11 +64,8 @@ def test_effort_and_position_commands_watchdog_and_off_on_sigint(ros, adapter, s
     ros.wait_for(lambda: motors.motors[1].mode == "torque", what="torque mode")
     assert motors.motors[1].target == pytest.approx(1.0, abs=0.02)
     ros.wait_for(lambda: abs(probe.js[-1].effort[0] - 2.6) < 0.1, what="effort in joint states")
-    t = time.monotonic()
-    while time.monotonic() - t < 1.0:
-        probe.cmd.publish(to_joint_trajectory(JointVector(("r_hip",), position=[0.5], velocity=[3.0])))
-        time.sleep(0.05)
-    ros.wait_for(lambda: abs(probe.js[-1].position[2] - 0.5) < 0.03, what="position loop")
+    probe.stream_until(ros, to_joint_trajectory(JointVector(("r_hip",), position=[0.5], velocity=[3.0])),
+                       lambda: abs(probe.js[-1].position[2] - 0.5) < 0.03, what="position loop")
     # bad input: refused whole
     probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[math.inf])))
     probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip", "l_hip_pitch"), effort=[1.0, 1.0])))
@@ -69,12 +74,9 @@ def test_effort_and_position_commands_watchdog_and_off_on_sigint(ros, adapter, s
     ros.wait_for(lambda: {"l_hip", "r_hip"} <= set((probe.value("watchdog_tripped") or "").split(",")),
                  what="watchdog")
     assert all(m.mode == "off" for m in motors.motors.values())
-    def commanded_again() -> bool:  # a controller's stream, so the 0.5 s watchdog does not trip once more
-        probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip",), effort=[1.0])))
-        time.sleep(0.05)
-        return motors.motors[1].mode == "torque"
-
-    ros.wait_for(commanded_again, what="commands again")
+    # a controller's stream, so the 0.5 s watchdog does not trip once more
+    probe.stream_until(ros, to_joint_trajectory(JointVector(("l_hip",), effort=[1.0])),
+                       lambda: motors.motors[1].mode == "torque", what="commands again")
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=20)
     assert all(m.mode == "off" for m in motors.motors.values())
@@ -218,12 +220,9 @@ def test_a_joint_left_out_of_later_commands_is_stopped_while_the_others_go_on(ro
     probe.cmd.publish(to_joint_trajectory(JointVector(("l_hip", "r_hip"), effort=[2.6, 2.6])))
     ros.wait_for(lambda: motors.motors[1].mode == "torque" and motors.motors[3].mode == "torque", what="torque mode")
 
-    def only_l_hip() -> bool:  # a controller that stopped commanding r_hip
-        probe.cmd.publish(_effort("l_hip", 2.6))
-        time.sleep(0.02)
-        return motors.motors[3].mode == "off"
-
-    ros.wait_for(only_l_hip, what="r_hip stopped by its own watchdog")
+    # a controller that stopped commanding r_hip
+    probe.stream_until(ros, _effort("l_hip", 2.6), lambda: motors.motors[3].mode == "off",
+                       what="r_hip stopped by its own watchdog", period=0.02)
     assert motors.motors[1].mode == "torque"
 
 

@@ -25,12 +25,9 @@ def test_mrac_controller_commands_effort_and_stops_on_stale_feedback(ros, start_
     ros.wait_for(lambda: pub_js.get_subscription_count() > 0 and pub_ref.get_subscription_count() > 0)
     ref = to_joint_state(JointVector(AGH.joint_names, [0.3, 0.5, -0.2, 0.4], [0.0] * 4))
     state = to_joint_state(JointVector(AGH.joint_names, [0.0] * 4, [0.0] * 4))
-    t_end = time.monotonic() + 1.0
-    while time.monotonic() < t_end:
-        pub_ref.publish(ref)
-        pub_js.publish(state)
-        time.sleep(0.01)
-    ros.wait_for(lambda: cmds, what="effort commands")
+    stream = probe.create_timer(0.01, lambda: (pub_ref.publish(ref), pub_js.publish(state)))  # a driver at 100 Hz
+    ros.wait_for(lambda: cmds and any(cmds[-1].points[0].effort), what="effort commands")
+    stream.cancel()
     effort = list(cmds[-1].points[0].effort)
     assert list(cmds[-1].joint_names) == list(AGH.joint_names) and not cmds[-1].points[0].positions
     assert effort[0] > 0 and effort[2] < 0  # pushes each joint towards its reference
@@ -68,13 +65,17 @@ class ConstantRig:
         self.ref = to_joint_state(JointVector(AGH.joint_names, list(self.R), [0.0] * 4))
         self.state = to_joint_state(JointVector(AGH.joint_names, list(self.Y), [0.0] * 4))
 
+    def _publish(self) -> None:
+        self.pub_ref.publish(self.ref)
+        self.pub_js.publish(self.state)
+
     def stream_until(self, predicate, what: str, timeout: float = 15.0) -> None:
-        def step() -> bool:
-            self.pub_ref.publish(self.ref)
-            self.pub_js.publish(self.state)
-            time.sleep(0.005)
-            return predicate()
-        self.ros.wait_for(step, timeout=timeout, what=what)
+        """Publish the reference and the state every 5 ms (a timer of the probe) until ``predicate()``."""
+        stream = self.node.create_timer(0.005, self._publish)
+        try:
+            self.ros.wait_for(predicate, timeout=timeout, what=what)
+        finally:
+            stream.cancel()  # not destroyed from this thread while the executor may be waiting on it
 
     def after(self, n: int, what: str) -> list[tuple]:
         """The next ``n`` telemetry samples (from now)."""

@@ -116,8 +116,6 @@ class FakeTrials:
 
 def test_each_result_is_matched_to_the_trial_it_started_and_a_stop_mid_trial_logs_nothing(ros, start_node,
                                                                                             tmp_path):
-    import time
-
     fake = FakeTrials(ros)
     log = tmp_path / "trials.jsonl"
     proc = start_node("bioloid_gait.nodes.fnac_optimizer", trials=5, warm_trials=2, log_path=str(log),
@@ -125,14 +123,16 @@ def test_each_result_is_matched_to_the_trial_it_started_and_a_stop_mid_trial_log
     fake.open()
     ros.wait_for(lambda: fake.started == [7], what="the first trial started")
 
-    def stale_ignored() -> bool:  # a late result of an earlier trial, and another client's: not this one
+    def stale() -> None:  # a late result of an earlier trial, and another client's: not this one
         fake.result(6, 1.0)
         fake.result(99, 2.0)
-        time.sleep(0.05)
-        # both: while the subscription is being matched the first of the two can be lost and the second not
-        return all(any(f"ignored /trial_result of trial {k}" in line for line in proc.lines) for k in (6, 99))
 
-    ros.wait_for(stale_ignored, what="results of other trials ignored")
+    # sent again every 50 ms: while the subscription is being matched the first of the two can be lost and the
+    # second not; both must be ignored
+    resend = fake.probe.create_timer(0.05, stale)
+    ros.wait_for(lambda: all(any(f"ignored /trial_result of trial {k}" in line for line in proc.lines)
+                             for k in (6, 99)), what="results of other trials ignored")
+    resend.cancel()
     fake.result(7, 12.5)
     ros.wait_for(lambda: log.exists() and len(load_records(log)) == 1, what="trial 7 logged")
     assert load_records(log)[0]["travel_time_s"] == 12.5
