@@ -1,11 +1,13 @@
-"""Serve a :class:`~.emulator.SimulatedBus` on a pseudo-terminal, with the timing of the real bus.
+"""Serve a :class:`~.ax12_bus.SimulatedBus` on a pseudo-terminal, with the timing of the real bus.
 
 The driver opens the pty's slave path like a USB adapter. Timing model: bytes take 10 bits each at the
 baud rate on the half-duplex bus (instructions and replies queue behind each other), each servo waits
 its return delay (register 5, 2 us per unit), and replies reach the host only at the next tick of
-the adapter's USB latency timer (FTDI: 16 ms by default, 1 ms when tuned; see docs/hardware.md). A pty does
-not enforce baud timing itself, so the server delays the replies. The ``dxl_emulator`` tool
-(:mod:`bioloid_gait.tools.dxl_emulator`) serves one from the command line.
+the adapter's USB latency timer (``latency_timer``: 1 ms by default, an FTDI adapter tuned as
+docs/hardware.md says; 16 ms untuned). A pty does not enforce baud timing itself, so the server delays the
+replies. The servo models are stepped at least every ``physics_step`` s of wall time. ``sim_bridge
+interface:=dynamixel`` serves the simulated robot's servos this way (:mod:`.device_mode`); the ``dxl_emulator``
+tool (:mod:`bioloid_gait.tools.dxl_emulator`) serves a bench of servos from the command line.
 """
 
 from __future__ import annotations
