@@ -48,7 +48,7 @@ ALLOWED = {
     "biped_msgs_py.nodes.state_publisher": {"rclpy"},
     "biped_msgs_py.nodes.foxglove_bridge": {"rclpy", "foxglove"},
     "biped_msgs_py.live_view.channels": {"foxglove"},
-    "biped_msgs_py.live_view.parameters": {"foxglove"},
+    "biped_msgs_py.live_view.foxglove_params": {"foxglove"},
     "biped_msgs_py.live_view.node_parameters": {"rclpy"},
     "biped_msgs_py.bag.playback": {"rclpy", "mcap"},
     # biped_sim_bridge

@@ -8,7 +8,7 @@ as published, stamped with the node's clock (the sim time under ``use_sim_time``
 the server's time). The ROS subscription exists only while a client watches the channel, with the QoS the
 publishers offer (latched topics transient local: a client that subscribes to ``/robot_description`` or
 ``/tf_static`` later gets them again). Every node's parameters (matching ``param_whitelist``) can be read
-and set as ``/node.parameter`` (:mod:`biped_msgs_py.live_view.parameters`); a refused set is reported to
+and set as ``/node.parameter`` (:mod:`biped_msgs_py.live_view.foxglove_params`); a refused set is reported to
 the client as a warning with the node's reason, and changes any node makes are pushed to clients that
 subscribed to them (``/parameter_events``), within the whitelist. Topics and nodes are looked up every
 ``discovery_period``. Each client has a bounded queue (``message_backlog`` messages; the oldest are dropped
@@ -39,8 +39,8 @@ from rosgraph_msgs.msg import Clock
 
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.live_view.channels import TopicChannels, matches
+from biped_msgs_py.live_view.foxglove_params import from_ros, qualified, split, to_ros
 from biped_msgs_py.live_view.node_parameters import NodeParameters
-from biped_msgs_py.live_view.parameters import from_ros, qualified, split, to_ros
 from biped_msgs_py.msgdefs import message_class
 from biped_msgs_py.params import ParamBinding, param
 from biped_msgs_py.spin import spin_node

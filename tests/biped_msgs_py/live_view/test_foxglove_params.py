@@ -6,7 +6,7 @@ import pytest
 from foxglove import ParameterType as FoxType
 from rcl_interfaces.msg import ParameterType, ParameterValue
 
-from biped_msgs_py.live_view.parameters import from_ros, qualified, split, to_ros
+from biped_msgs_py.live_view.foxglove_params import from_ros, qualified, split, to_ros
 
 T = ParameterType
 
