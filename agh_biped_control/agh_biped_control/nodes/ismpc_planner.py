@@ -13,6 +13,9 @@ footstep i, its orientation the heading, header.stamp = the time its single supp
 malformed plan or command is refused whole and logged. The plan in use is published on ``/footstep_plan``
 (same layout, latched) whenever it changes. Every ``dt`` (node clock; on sim time, at the first ``/clock`` at
 or after each multiple of ``dt``) it solves the QP, in its own callback group, from its internal LIP state.
+The plan follows the clock, not the count of cycles: each cycle is a slot of ``dt`` on the clock, and slots
+that never ran (a late timer or a missed ``/clock``) are coasted over along the last plan before the next
+solve, counted on ``/diagnostics`` (``late_cycles_coasted``).
 With ``closed_loop`` it replans every cycle from the CoM measured on ``/odom`` and ``/imu``; with
 ``adapt_steps`` it moves the next footsteps when the measured capture point leaves the plan's by more than
 ``adapt_threshold_x/y`` (:mod:`agh_biped_control.planning.stepping`). The core's time is counted from the first
@@ -174,7 +177,8 @@ class IsmpcPlanner(Node):
             # one lock-step stop and not at the next)
             self.create_subscription(ClockMsg, topics.CLOCK, self._on_clock, topics.CLOCK_QOS, callback_group=qp)
         else:
-            self.create_timer(p.dt, self._cycle, callback_group=qp)
+            self._timer_origin: int | None = None  # the first tick's time: the timer's phase on the slot grid
+            self.create_timer(p.dt, self._on_timer, callback_group=qp)
         self.create_timer(1.0, self._diagnostics, callback_group=io)
         self.create_service(Trigger, "~/reset", self._on_reset, callback_group=qp)
 
@@ -199,7 +203,19 @@ class IsmpcPlanner(Node):
 
     def _on_clock(self, msg: ClockMsg) -> None:
         ns = RclTime.from_msg(msg.clock).nanoseconds
-        slot = ns // self._period_ns
+        self._tick(ns // self._period_ns, ns)
+
+    def _on_timer(self) -> None:
+        """A wall timer tick: its slot of ``dt`` on the node clock, so a late tick catches up (never a lag)."""
+        now_ns = self.get_clock().now().nanoseconds
+        if self._timer_origin is None:
+            self._timer_origin = now_ns
+        # the timer's nominal instants sit mid-slot: jitter up to dt / 2 either way keeps a tick in its slot
+        k = (now_ns - self._timer_origin + self._period_ns // 2) // self._period_ns
+        self._tick(k, self._timer_origin + k * self._period_ns)
+
+    def _tick(self, slot: int, ns: int) -> None:
+        """The cycle of ``slot`` (at ``ns``), once; slots never run (a late tick) are coasted over first."""
         if slot != self._last_slot:
             missed = 0 if self._last_slot is None else slot - self._last_slot - 1
             self._last_slot = slot
@@ -264,17 +280,13 @@ class IsmpcPlanner(Node):
         else:
             self.core.stand(np.array([0.0, p.width / 2]), np.array([0.0, -p.width / 2]), 0.0, t)
 
-    def _cycle(self, clock_ns: int | None = None) -> None:
-        # on a timer the plan's time advances one dt per cycle with the LIP state (a late timer does not make the
-        # state and the plan disagree), from the node clock at the first cycle; on /clock it is the clock message's
-        # stamp, exactly the instant a lock-stepped bridge stops at and waits for a command stamped with
-        now_ns = self.get_clock().now().nanoseconds
-        now = now_ns * 1e-9
+    def _cycle(self, clock_ns: int) -> None:
+        # the plan's time is the slot's: on /clock the clock message's stamp, exactly the instant a lock-stepped
+        # bridge stops at and waits for a command stamped with; on a timer the tick's slot of the node clock. The
+        # LIP state moves one dt a cycle and coasts over the slots that never ran, so plan and state agree
+        now = self.get_clock().now().nanoseconds * 1e-9
         p = self.cfg
-        if clock_ns is not None:
-            self.t_plan = clock_ns
-        else:
-            self.t_plan = now_ns if self.t_plan is None else self.t_plan + self._period_ns
+        self.t_plan = clock_ns
         if self.core.mpc is None or self.origin_ns is None:
             # the core counts time from its first cycle: the float arithmetic of a walk, and so the walk itself,
             # is then the same whenever it starts (a trial paused at 0.2125 s instead of 0.2 s walked otherwise)

@@ -1,3 +1,4 @@
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -51,6 +52,28 @@ def test_planner_walks_the_default_plan_and_survives_bad_plans(ros, start_node):
     assert all(abs(m.point.x) < 6.0 and abs(m.point.y) < 1.0 for m in zmp)  # no reference ran away
 
 
+def test_on_wall_time_the_plan_keeps_the_clocks_pace_however_late_the_cycles(ros, start_node):
+    # the default plan: 0.1 m steps every 0.5 s, 0.2 m/s; a planner whose plan advanced one dt per cycle fell
+    # behind the clock by what its late cycles lost (77 cycles a second: 1.31 m in 10 s instead of 1.8)
+    start_node("agh_biped_control.nodes.ismpc_planner", n_steps=20, t_start=1.0)
+    probe = ros.node()
+    com, diag = [], []  # (received at, stamp, x)
+    probe.create_subscription(PointStamped, "/com_reference", lambda m: com.append(
+        (probe.get_clock().now().nanoseconds * 1e-9, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+         m.point.x)), 2000)
+    probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diag.append, 100)
+    ros.wait_for(lambda: com, what="the CoM reference")
+    t0 = com[0][1]
+    ros.wait_for(lambda: com[-1][1] >= t0 + 6.0, timeout=30.0, what="six seconds of the walk")
+    received, stamp, _ = com[-1]
+    assert abs(received - stamp) < 0.1  # the plan's time is the clock's
+    a = next(c for c in com if c[1] >= t0 + 2.0)
+    b = com[-1]
+    assert (b[2] - a[2]) / (b[1] - a[1]) == pytest.approx(0.2, rel=0.15)  # m/s, the plan's pace
+    ros.wait_for(lambda: latest_value(diag, "late_cycles_coasted", "ismpc_planner") is not None,
+                 what="late cycles counted on /diagnostics")
+
+
 def test_closed_loop_replans_from_the_measured_com(ros, start_node):
     start_node("agh_biped_control.nodes.ismpc_planner", closed_loop=True, t_start=3.0)
     probe = ros.node()
@@ -71,8 +94,6 @@ def test_closed_loop_replans_from_the_measured_com(ros, start_node):
 
 
 def test_a_new_odom_timeout_takes_effect_at_run_time(ros, start_node, node_params):
-    import time
-
     from diagnostic_msgs.msg import DiagnosticArray
 
     start_node("agh_biped_control.nodes.ismpc_planner", closed_loop=True, t_start=10.0, odom_timeout=1.0)
@@ -81,29 +102,29 @@ def test_a_new_odom_timeout_takes_effect_at_run_time(ros, start_node, node_param
     probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diag.append, 100)
     pub = probe.create_publisher(Odometry, topics.ODOM, topics.STATE_QOS)
     ros.wait_for(lambda: pub.get_subscription_count() > 0, what="planner up")
+    ros.wait_for(lambda: latest_value(diag, "odom_used_cycles", "ismpc_planner") is not None, what="diagnostics")
     odom = Odometry()
     odom.pose.pose.orientation.w = 1.0
 
-    def counts_over(seconds: float) -> tuple[int, int]:
-        """Odometry every 50 ms for ``seconds``: (cycles replanned from it, cycles it was too old for)."""
-        def read() -> tuple[int, int]:
-            n = len(diag)
-            ros.wait_for(lambda: len(diag) > n, what="diagnostics")
-            return (int(latest_value(diag, "odom_used_cycles", "ismpc_planner")),
-                    int(latest_value(diag, "odom_stale_cycles", "ismpc_planner")))
-        used0, stale0 = read()
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end:
-            pub.publish(odom)
-            time.sleep(0.05)
-        used1, stale1 = read()
-        return used1 - used0, stale1 - stale0
+    def used() -> int:  # cycles replanned from the odometry
+        return int(latest_value(diag, "odom_used_cycles", "ismpc_planner"))
 
-    used, stale = counts_over(2.0)
-    assert used > 5 * stale  # 1 s: every 50 ms measurement counts
+    def stale() -> int:  # cycles it was too old for
+        return int(latest_value(diag, "odom_stale_cycles", "ismpc_planner"))
+
+    # one measurement, 1 s timeout: the cycles of the next second replan from it, then they find it too old
+    used0 = used()
+    pub.publish(odom)
+    ros.wait_for(lambda: used() >= used0 + 10, what="cycles using the odometry")
+    stale0 = stale()
+    ros.wait_for(lambda: stale() >= stale0 + 10, what="the odometry too old after 1 s")
+    # 10 ms: one measurement serves the cycles of its first 10 ms at most (1, 2 on a late timer)
     assert params.set("odom_timeout", 0.01)[0]
-    used, stale = counts_over(2.0)
-    assert stale > 2 * used  # 10 ms: most cycles find it too old
+    ros.wait_for(lambda: len(diag) > 0 and stale() > stale0 + 10, what="diagnostics after the set")
+    used1, stale1 = used(), stale()
+    pub.publish(odom)
+    ros.wait_for(lambda: stale() >= stale1 + 30, what="cycles after the measurement")
+    assert used() - used1 <= 3
 
 
 def test_cmd_vel_walks_clipped_steps_published_on_footstep_plan_and_a_zero_command_stops(ros, start_node):
