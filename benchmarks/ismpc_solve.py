@@ -15,6 +15,11 @@ which 0.3 s single support, 0.1 m square feet, 20 steps of 0.1 m, 0.2 m wide):
   mid double support of step 5 (bisection to 0.01 m/s), with the thesis' cost alone (``zmp_weight_0``)
   and with the ZMP-to-centre term (``zmp_weight_100``): the thesis' cost lets the ZMP ride the
   box's edge, leaving no margin for a push towards it;
+- ``node``: ``ismpc_planner`` run alone as a user runs it (its own process, wall time, the default plan of 20
+  steps: 0.2 m/s), watched for 12 s (``--quick``: 6): cycles a second (``/com_reference`` messages), the p99
+  of the interval between them, the p99 of the reference's stamp behind the clock when it arrives, the CoM
+  reference's pace against the plan's, and the late cycles it coasted over (issue 24: the plan advanced one dt a
+  cycle, 77 cycles a second idle, and the reference walked 1.31 m in 10 s of the plan's 1.8);
 - a full run draws ``results/ismpc_fig42.png``: CoM and ZMP x and y against the foot boxes for IS-MPC
   and the standard MPC at 2 s, and the standard MPC at its shortest stable horizon.
 """
@@ -76,6 +81,53 @@ def plot(plan, runs: dict) -> None:
     plt.close(fig)
 
 
+def node_cycle(seconds: float, domain: int = 93) -> dict:
+    """``ismpc_planner`` alone on wall time: its cycle rate, interval p99, lag p99 and pace (see the module)."""
+    import time
+
+    from _common import ros_environment
+
+    ros_environment()
+    from _graph import ProbeNode, start
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PointStamped
+
+    from biped_msgs_py import topics
+    from biped_msgs_py.tools.run_graph import NodeSpec
+
+    probe = ProbeNode("ismpc_cycle_probe", domain)
+    refs, late = [], [0]
+    probe.node.create_subscription(PointStamped, topics.COM_REFERENCE, lambda m: refs.append(
+        (time.time(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.point.x)), 5000)
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            late[0] = max(late[0], *(int(kv.value) for kv in st.values if kv.key == "late_cycles_coasted"), 0)
+
+    probe.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 100)
+    probe.start()
+    (node,) = start([NodeSpec("agh_biped_control", "ismpc_planner", overrides={"n_steps": 20, "t_start": 1.0})],
+                    domain, use_sim_time=False)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not refs and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(seconds)
+    finally:
+        node.stop()
+        probe.close()
+    r = np.array(refs)
+    if len(r) < 10:
+        return {"error": f"{len(r)} references in {seconds} s"}
+    span = r[-1, 1] - r[0, 1]
+    walk_part = r[r[:, 1] >= r[0, 1] + 2.0]  # the walk proper (after the initial double support)
+    pace = (walk_part[-1, 2] - walk_part[0, 2]) / (walk_part[-1, 1] - walk_part[0, 1])
+    return {"seconds": round(span, 2), "cycles_per_s": round(len(r) / span, 1),
+            "interval_p99_ms": round(float(np.percentile(np.diff(r[:, 0]), 99)) * 1e3, 2),
+            "lag_p99_ms": round(float(np.percentile(r[:, 0] - r[:, 1], 99)) * 1e3, 2),
+            "pace_m_s": round(float(pace), 4), "plan_pace_m_s": 0.2, "late_cycles_coasted": late[0]}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter walk, coarser grids (same keys)")
@@ -100,7 +152,7 @@ def main() -> None:
     pushes = {f"zmp_weight_{zw:g}": {phase: {d: largest_push(push_plan, t, np.array(v, float), zw)
                                              for d, v in directions.items()} for phase, t in phases}
               for zw in (0.0, 100.0)}
-    result = {**forms[100.0], "thesis_cost_zmp_weight_0": forms[0.0],
+    result = {**forms[100.0], "thesis_cost_zmp_weight_0": forms[0.0], "node": node_cycle(6.0 if ns.quick else 12.0),
               "min_stable_horizon_s": horizons, "push_m_s": pushes,
               "setup": {"dt_s": 0.01, "h_com_m": 0.6, "steps": len(plan.times) - 2, "tail": "anticipative",
                         "horizon_grid_s": grid, "osqp_eps": 1e-4}}

@@ -18,6 +18,7 @@ ALLOWED = {
     "biped_msgs_py.robots": set(),
     "biped_msgs_py.convert": set(),
     "biped_msgs_py.stamps": set(),
+    "biped_msgs_py.path_cdr": set(),
     "biped_msgs_py.timing": set(),
     "biped_msgs_py.resources": set(),
     "biped_msgs_py.msgdefs": set(),

@@ -55,6 +55,7 @@ from agh_biped_control.planning.stepping import SteppingPlanner, com_from_base
 from agh_biped_control.planning.velocity_steps import StepLimits
 from biped_msgs_py import diagnostics, topics
 from biped_msgs_py.params import ParamBinding, param
+from biped_msgs_py.path_cdr import path_cdr
 from biped_msgs_py.spin import spin_node
 from biped_msgs_py.stamps import from_ns, to_ns
 
@@ -353,16 +354,12 @@ class IsmpcPlanner(Node):
             self.pub_steps.publish(self._plan_path(t))
         if not np.all(np.isfinite(pred)):
             return  # no prediction this cycle (the model had run away)
+        t_ns = self.origin_ns + round(t * 1e9)
+        stamps = np.array([self.origin_ns + round((t + j * p.dt) * 1e9) for j in range(len(pred))], dtype=np.int64)
         for name, col, z in ((COM_PLAN, 0, p.h_com), (ZMP_PLAN, 2, 0.0)):
-            path = Path()
-            path.header.stamp, path.header.frame_id = self._stamp(t), ODOM_FRAME
-            for j, row in enumerate(pred):
-                ps = PoseStamped()
-                ps.header.stamp, ps.header.frame_id = self._stamp(t + j * p.dt), ODOM_FRAME
-                ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = float(row[0, col]), float(row[1, col]), z
-                ps.pose.orientation.w = 1.0
-                path.poses.append(ps)
-            self.pubs[name].publish(path)
+            xyz = np.column_stack([pred[:, 0, col], pred[:, 1, col], np.full(len(pred), z)])
+            # serialized from the arrays: as message objects the two paths took longer than the QP
+            self.pubs[name].publish(path_cdr(t_ns, ODOM_FRAME, stamps, xyz))
 
     def _stamp(self, t: float):
         """The stamp of the core's time ``t`` (s since the first cycle; exact on the cycles' instants)."""
