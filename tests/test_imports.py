@@ -27,7 +27,7 @@ ALLOWED = {
     "biped_msgs_py.params": {"rclpy"},
     "biped_msgs_py.spin": {"rclpy"},
     "biped_msgs_py.driver.watchdog": set(),
-    "biped_msgs_py.driver.pty_device": set(),
+    "biped_sim_bridge.devices.pty_device": set(),
     "biped_msgs_py.driver.driver_node": {"rclpy"},
     "biped_msgs_py.bag.reader": {"rclpy", "mcap"},
     "biped_msgs_py.bag.writer": {"rclpy", "mcap"},

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from biped_msgs_py.driver.pty_device import parse_ids, serve_until_signal
+from biped_sim_bridge.devices.pty_device import parse_ids, serve_until_signal
 from biped_sim_bridge.devices.slcan_adapter import SlcanAdapter
 from biped_sim_bridge.devices.x8pro_motors import MotorSet
 

@@ -17,8 +17,8 @@ import os
 import select
 import time
 
-from biped_msgs_py.driver.pty_device import PtyDevice
 from biped_sim_bridge.devices.ax12_bus import SimulatedBus
+from biped_sim_bridge.devices.pty_device import PtyDevice
 
 __all__ = ["PtyBus"]
 

@@ -13,7 +13,7 @@ import os
 import select
 import time
 
-from biped_msgs_py.driver.pty_device import PtyDevice
+from biped_sim_bridge.devices.pty_device import PtyDevice
 from biped_sim_bridge.devices.x8pro_motors import MotorSet
 
 __all__ = ["SlcanAdapter"]
