@@ -20,6 +20,10 @@ loses torque (``watchdog_action``), whatever the other joints get. A servo whose
 published as NaN from that pass on, named on ``/diagnostics``, and ``missed_replies_limit`` passes in a row
 are a failure (torque off, error processing). ``~/recover`` (Trigger) only clears an overload or heat
 shutdown (rewrites the torque limit with torque off); torque comes back only through an activation.
+``~/relax`` (SetBool, while active): ``true`` switches every servo's torque off and keeps reading them (states,
+temperatures: servos cool, as when an operator carries the robot between trials), commands are dropped
+(counted, ``dropped_while_relaxed``) and the watchdog rests; ``false`` brings torque back as an activation does,
+every goal the position read afresh.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from bioloid_gait.dynamixel.bus import DxlError, DynamixelBus
@@ -120,6 +124,9 @@ class DynamixelDriver(DriverNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
         self.create_command_subscription(JointTrajectory, topics.JOINT_COMMANDS, self._on_command, topics.STATE_QOS)
         self.create_service(Trigger, "~/recover", self._on_recover)
+        self.relaxed = False  # torque off on every servo by ~/relax, the driver active and reading
+        self.counts["dropped_while_relaxed"] = 0
+        self.create_service(SetBool, "~/relax", self._on_relax)
         self.create_steady_timer(BUS_TICK_S, self.tick)
         self.create_steady_timer(1.0, self._diagnostics)
         self.autostart(p.autostart)
@@ -173,6 +180,7 @@ class DynamixelDriver(DriverNode):
         self.driven = []
         self.watchdog.disarm()
         self._to_read = []
+        self.relaxed = False
 
     def stop_actuators(self) -> None:
         """Torque off on every servo (one SYNC_WRITE); best effort."""
@@ -216,6 +224,9 @@ class DynamixelDriver(DriverNode):
         return time.monotonic()
 
     def _on_command(self, msg: JointTrajectory) -> None:
+        if self.relaxed and self.active:
+            self.counts["dropped_while_relaxed"] += 1
+            return
         cmd = self.accept_command(msg, BIOLOID, self.driven, positions_only=True)
         if cmd is None:
             return
@@ -296,6 +307,27 @@ class DynamixelDriver(DriverNode):
                           [s.effort for s in st])
         self.pub_js.publish(to_joint_state(vec, self.get_clock().now().to_msg()))
 
+    def _on_relax(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
+        """Torque off on every servo, reads going on (``true``); torque back as at activation (``false``)."""
+        if not self.active or self.chain is None:
+            resp.success, resp.message = False, f"not active ({self.lifecycle_state})"
+            return resp
+        if req.data:
+            self.pending.clear()
+            self.watchdog.disarm()
+            self.relaxed = True
+            resp.success = self.guard(lambda: self.chain.set_torque(False))
+            resp.message = "relaxed: torque off on every servo, still reading them" if resp.success else self.fault
+        elif self.relaxed:
+            self.states.clear()  # every goal from a fresh read, as at activation
+            resp.success = self.guard(self.start_device)
+            self.relaxed = not resp.success
+            resp.message = f"torque on: {len(self.driven)} servos at the positions just read" if resp.success \
+                else self.fault
+        else:
+            resp.success, resp.message = True, "not relaxed"
+        return resp
+
     def _on_recover(self, _req, resp: Trigger.Response) -> Trigger.Response:
         """Clear overload / heat shutdowns: torque off on the servo, its torque limit rewritten. Never drives.
 
@@ -330,7 +362,7 @@ class DynamixelDriver(DriverNode):
             h = self.health[name]
             missing = name not in self.present
             silent = self.missed.get(name, 0)
-            limp = self.active and not missing and name not in self.driven
+            limp = self.active and not missing and name not in self.driven and not self.relaxed
             errs = list(h["errors"])
             level = diagnostics.ERROR if missing or silent or SHUTDOWN_ERRORS & set(errs) else \
                 diagnostics.WARN if errs or h["timeouts"] or limp else diagnostics.OK
@@ -349,7 +381,8 @@ class DynamixelDriver(DriverNode):
         level = self.driver_level(self.chain is not None,
                                   bool(self.counts["refused"] or self.watchdog.tripped or silent))
         statuses.append(diagnostics.status("dynamixel_driver", level, self.fault or "ok",
-                                           {**self.counts, **bus, "active": self.active, "state": self.lifecycle_state,
+                                           {**self.counts, **bus, "active": self.active, "relaxed": self.relaxed,
+                                            "state": self.lifecycle_state,
                                             "watchdog_tripped": ",".join(sorted(self.watchdog.tripped)),
                                             "silent": ",".join(silent), "driven": ",".join(self.driven)},
                                            hardware_id=self.cfg.port))

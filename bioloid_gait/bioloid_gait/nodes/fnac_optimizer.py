@@ -15,6 +15,12 @@ unfinished trial. An answer to ``~/start_trial`` can be lost (Fast DDS drops a r
 not matched yet, ros2/rmw_fastrtps#390): without one within ``START_RESEND_S`` the request is sent again, and
 the referee's refusal of it, ``trial N is running`` (or pausing, resetting, arming), names the trial the first
 request started (another client starting a trial in those seconds would be taken for it).
+
+Before each trial the servos may rest (:mod:`bioloid_gait.fnac.cool_down`): when one that ``/diagnostics``
+reports (``temperature_c``) is hotter than ``cool_down_above``, the node switches the driver's torque off
+(``driver_node``'s ``~/relax``; the driver keeps reading), waits until every servo is at or below
+``cool_down_to``, brings the torque back and only then starts the trial; each rest is logged and counted in
+``/fnac/progress`` (``rests``, ``rest_s``).
 """
 
 from __future__ import annotations
@@ -28,16 +34,17 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import yaml
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.srv import SetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from bioloid_gait.course.judge import TrialResult
+from bioloid_gait.fnac.cool_down import CoolDown
 from bioloid_gait.fnac.trial_loop import FnacLoop, best_yaml
 from bioloid_gait.gait.sinusoid import GaitParams
 from biped_msgs_py import topics
@@ -85,8 +92,19 @@ class FnacOptimizerConfig:
     exit_when_done: bool = param(False, "Exit after the last trial")
     gait_node: str = param("/gait_generator", "Node whose gait parameters are set", read_only=True)
     referee_node: str = param("/course_referee", "Node that runs the trials", read_only=True)
+    cool_down_above: float = param(60.0, "Before a trial, a servo hotter than this on /diagnostics makes the robot "
+                                         "rest first, degC (0: never; AX-12A shut down at 70)", 0.0, 150.0,
+                                   read_only=True)
+    cool_down_to: float = param(50.0, "A rest lasts until every servo is at or below this, degC", 0.0, 150.0,
+                                read_only=True)
+    driver_node: str = param("/dynamixel_driver", "Driver whose ~/relax takes the torque off during a rest "
+                                                  "('': rest with the torque on)", read_only=True)
+
+    def __post_init__(self) -> None:
+        CoolDown(self.cool_down_above, self.cool_down_to)  # raises ValueError for thresholds the wrong way round
 
 
+FRESH_TEMPS_S = 2.5  # before a trial, how long the rest decision waits for a reading newer than the last trial
 START_RESEND_S = 2.0  # a start_trial answer not back by then is taken as lost, and the request sent again
 
 
@@ -123,6 +141,12 @@ class FnacOptimizer(Node):
         self.pub_policy = self.create_publisher(Float64MultiArray, "/fnac/policy", topics.STATE_QOS)
         self.pub_best = self.create_publisher(Float64MultiArray, "/fnac/best", topics.STATE_QOS)
         self.pub_progress = self.create_publisher(String, "/fnac/progress", topics.STATE_QOS)
+        self.cool = CoolDown(p.cool_down_above, p.cool_down_to)
+        self.rests, self.rest_s = 0, 0.0
+        self._temps_at: float | None = None  # monotonic s of the latest temperature reading
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, 50, callback_group=group)
+        self.relax = self.create_client(SetBool, f"{p.driver_node}/relax", callback_group=group) \
+            if p.driver_node else None
         self._result: DiagnosticStatus | None = None
         self._result_ready = threading.Event()
         self._lock = threading.Lock()
@@ -174,8 +198,71 @@ class FnacOptimizer(Node):
             raise TimeoutError(f"no answer from {what}")
         return future.result()
 
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            for kv in st.values:
+                if kv.key == "temperature_c":
+                    try:
+                        celsius = float(kv.value)
+                    except ValueError:
+                        continue
+                    with self._lock:  # "dynamixel_driver: r_knee" is r_knee
+                        self.cool.observe(st.name.split(": ", 1)[-1], celsius)
+                        self._temps_at = time.monotonic()
+
+    def _set_relaxed(self, relaxed: bool) -> bool:
+        """The driver's torque off (``True``) or back (``False``); whether it said it did."""
+        if self.relax is None or not self.relax.wait_for_service(timeout_sec=5.0):
+            return False
+        resp = None
+        for _ in range(5):  # idempotent: asked again when a request or its answer was lost to discovery
+            resp = self._answer_within(self.relax, SetBool.Request(data=relaxed), START_RESEND_S)
+            if resp is not None or self._stop.is_set():
+                break
+        if resp is None or not resp.success:
+            self.get_logger().error(f"{self.relax.srv_name} {relaxed}: {resp.message if resp else 'no answer'}")
+            return False
+        return True
+
+    def _rest(self) -> None:
+        """Before a trial: while a servo is too hot, torque off and wait until every one has cooled."""
+        asked = time.monotonic()  # on temperatures read after the last trial (a driver reports every second)
+        while self._temps_at is not None and self._temps_at < asked and time.monotonic() - asked < FRESH_TEMPS_S \
+                and not self._stop.wait(0.05):
+            pass
+        with self._lock:
+            hot = self.cool.hottest() if self.cool.needs_rest() else None
+        if hot is None:
+            return
+        c = self.cfg
+        self.rests += 1
+        start = time.monotonic()
+        self.get_logger().warning(f"{hot[0]} at {hot[1]:.0f} degC (> {c.cool_down_above:g}): resting until every "
+                                  f"servo is at or below {c.cool_down_to:g} degC")
+        relaxed = self._set_relaxed(True)
+        if not relaxed:
+            self.get_logger().warning("resting with the torque on (no driver took it off)")
+        said = None
+        try:
+            while not self._stop.wait(0.5):
+                with self._lock:
+                    if self.cool.rested():
+                        break
+                    hot = self.cool.hottest()
+                if (hot[0], round(hot[1])) != said:  # a line per degree: servos cool by about one in 10 s
+                    said = hot[0], round(hot[1])
+                    self.get_logger().info(f"resting: {hot[0]} at {hot[1]:.0f} degC")
+        finally:
+            if relaxed and not self._set_relaxed(False) and not self._stop.is_set():
+                raise RuntimeError("the driver did not take the torque back after the rest")
+        self.rest_s += time.monotonic() - start
+        if self._stop.is_set():
+            raise TrialCancelledError
+        self.get_logger().info(f"rested {time.monotonic() - start:.0f} s: trial next")
+
     def evaluate(self, params: GaitParams, n: int) -> TrialResult:
-        """Set the parameters, run one trial on the graph, return its result."""
+        """Rest the servos if they are hot, set the parameters, run one trial on the graph, return its result."""
+        self._rest()
         for client in (self.set_params, self.start_trial):
             if not client.wait_for_service(timeout_sec=30.0):
                 raise TimeoutError(f"service {client.srv_name} not available")
@@ -282,6 +369,7 @@ class FnacOptimizer(Node):
         progress = {k: r[k] for k in ("trial", "travel_time_s", "completed", "fell", "left_lane", "reward",
                                       "objective", "updated")}
         progress["best_travel_time_s"] = best["travel_time_s"] if best else None
+        progress["rests"], progress["rest_s"] = self.rests, round(self.rest_s, 1)
         self.pub_progress.publish(String(data=json.dumps(progress)))
         self.get_logger().info(f"trial {r['trial'] + 1}/{self.cfg.trials}: "
                                + (f"{r['travel_time_s']:.2f} s" if r["completed"] else "failed")

@@ -11,7 +11,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from biped_msgs_py import topics
-from biped_msgs_py.buses.dynamixel_protocol import Addr, rad_to_position
+from biped_msgs_py.buses.dynamixel_protocol import Addr, position_to_rad, rad_to_position
 from biped_msgs_py.convert import JointVector, to_joint_trajectory
 from biped_msgs_py.diagnostics import latest_value
 from biped_sim_bridge.devices.ax12_bus import AX12, Fault, SimulatedBus, error_bit
@@ -310,3 +310,36 @@ def test_recover_clears_a_shutdown_without_driving_and_survives_a_silent_servo(r
     assert s.table[Addr.TORQUE_ENABLE] == 0 and s.position == start
     assert driver.change("deactivate") and driver.change("activate")
     assert s.table[Addr.TORQUE_ENABLE] == 1 and s.word(Addr.GOAL_POSITION) == round(start)  # from where it is
+
+
+def test_relax_takes_torque_off_keeps_reading_and_torque_comes_back_at_the_positions_then(ros, servos, start_node):
+    from std_srvs.srv import SetBool
+
+    bus, server = servos
+    _start(start_node, server, command_timeout=0.3)  # a watchdog that would trip during the rest if armed
+    probe = Probe(ros)
+    relax = probe.node.create_client(SetBool, "/dynamixel_driver/relax")
+    ros.wait_for(lambda: probe.js and probe.cmd.get_subscription_count() > 0, what="driver up")
+    probe.send(l_knee=0.5, r_knee=0.5, l_hip_pitch=0.5)
+    ros.wait_for(lambda: abs(probe.js[-1].position[0] - 0.5) < 0.01, what="at 0.5 rad")
+    resp = ros.call(relax, SetBool.Request(data=True))
+    assert resp.success, resp.message
+    assert all(s.table[Addr.TORQUE_ENABLE] == 0 for s in bus.servos.values())
+    n = len(probe.diag)
+    ros.wait_for(lambda: len(probe.diag) > n and probe.value("relaxed") == "True", what="relaxed on /diagnostics")
+    trips = int(probe.value("watchdog_trips"))  # the 0.3 s watchdog held the joints before: it rests now
+    bus.servos[1].position = 300.0  # carried by hand while limp: the states follow it
+    ros.wait_for(lambda: abs(probe.js[-1].position[0] - position_to_rad(300)) < 0.01, what="states while relaxed")
+    probe.send(l_knee=1.0)  # a controller still publishing: dropped, not written, not refused
+    ros.wait_for(lambda: int(probe.value("dropped_while_relaxed") or 0) >= 1, what="the command dropped")
+    assert bus.servos[1].word(Addr.GOAL_POSITION) != rad_to_position(1.0)
+    n = len(probe.diag)
+    ros.wait_for(lambda: len(probe.diag) > n + 1, what="two more seconds of /diagnostics")
+    assert probe.value("relaxed") == "True" and probe.value("refused") == "0"
+    assert int(probe.value("watchdog_trips")) == trips and all(s.table[Addr.TORQUE_ENABLE] == 0
+                                                               for s in bus.servos.values())
+    resp = ros.call(relax, SetBool.Request(data=False))
+    assert resp.success, resp.message
+    assert bus.servos[1].table[Addr.TORQUE_ENABLE] == 1 and bus.servos[1].word(Addr.GOAL_POSITION) == 300
+    probe.send(l_knee=0.2)  # commanded again
+    ros.wait_for(lambda: bus.servos[1].word(Addr.GOAL_POSITION) == rad_to_position(0.2), what="driven again")

@@ -179,3 +179,39 @@ def test_a_new_trial_timeout_and_exit_when_done_take_effect_at_run_time(ros, sta
     assert time.monotonic() - t < 10.0 and proc.returncode == 0, out
     assert "no /trial_result for trial 8" in out
     assert len(load_records(log)) == 1
+
+
+def test_hot_servos_rest_torque_off_before_the_next_trial_and_it_starts_once_they_cooled(ros, start_node, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_srvs.srv import SetBool
+
+    from biped_msgs_py import diagnostics, topics
+
+    fake = FakeTrials(ros)
+    relax_calls = []
+    driver = ros.node("dynamixel_driver")
+    driver.create_service(SetBool, "~/relax", lambda req, resp: (relax_calls.append(req.data), setattr(
+        resp, "success", True), resp)[-1])
+    pub = driver.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.STATE_QOS)
+    temps = {"l_knee": 45.0, "r_knee": 45.0}
+
+    def report() -> None:  # the driver's 1 Hz servo statuses, faster
+        pub.publish(diagnostics.diagnostic_array(driver.get_clock().now().to_msg(), *(
+            diagnostics.status(f"dynamixel_driver: {n}", diagnostics.OK, "ok", {"temperature_c": t})
+            for n, t in temps.items())))
+
+    driver.create_timer(0.1, report)
+    log = tmp_path / "trials.jsonl"
+    proc = start_node("bioloid_gait.nodes.fnac_optimizer", trials=5, warm_trials=2, log_path=str(log),
+                      trial_timeout=60.0, cool_down_above=60.0, cool_down_to=50.0)
+    fake.open()
+    ros.wait_for(lambda: fake.started == [7], what="the first trial (servos cool)")
+    temps["r_knee"] = 68.0  # trial 7 heated the knee past 60 degC
+    fake.result(7, 12.0)
+    ros.wait_for(lambda: relax_calls == [True], what="torque off for the rest")
+    ros.wait_for(lambda: any("r_knee at 68 degC" in ln for ln in proc.lines), what="the rest logged")
+    temps["r_knee"] = 55.0  # cooler, not cool enough: still resting, trial 8 not started
+    ros.wait_for(lambda: any("resting: r_knee at 55 degC" in ln for ln in proc.lines), what="still resting at 55")
+    assert fake.started == [7] and relax_calls == [True]
+    temps["r_knee"] = 49.0
+    ros.wait_for(lambda: relax_calls == [True, False] and fake.started == [7, 8], what="torque back, then trial 8")
