@@ -72,6 +72,7 @@ ALLOWED = {
     "bioloid_gait.course.trials": {"pybullet"},
     "bioloid_gait.course.ismpc_trials": {"pybullet", "osqp"},
     "bioloid_gait.fnac.learner": set(),
+    "bioloid_gait.fnac.cool_down": set(),
     "bioloid_gait.fnac.trial_loop": set(),
     "biped_msgs_py.buses.dynamixel_protocol": set(),
     "bioloid_gait.dynamixel.transport": set(),  # pyserial only when a SerialTransport is opened
